@@ -1,0 +1,37 @@
+// vdbpaint: command-line entry point. Subcommands live one per file in this folder.
+#include "Commands.h"
+
+#include "vdbpaint/core/Error.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"vdbpaint: fuse RGB-D sequences into OpenVDB volumes, label them, and export them for "
+                 "DCC tools (Houdini, Blender).\nRun 'vdbpaint <command> --help' for a command's options."};
+    app.require_subcommand(1);
+    bool verbose = false;
+    app.add_flag("-v,--verbose", verbose, "Print debug messages");
+    vdbpaint::cli::addFuseCommand(app);
+    vdbpaint::cli::addInfoCommand(app);
+    vdbpaint::cli::addExportCommand(app);
+    vdbpaint::cli::addRenderCommand(app);
+    vdbpaint::cli::addSampleCommand(app);
+    vdbpaint::cli::addAccuracyCommand(app);
+    app.parse_complete_callback([&] { spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info); });
+    spdlog::set_pattern("%^%l%$: %v");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    } catch (const vdbpaint::InputError& e) {
+        std::fprintf(stderr, "vdbpaint: error: %s\n", e.what());
+        return 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "vdbpaint: internal error: %s\n", e.what());
+        return 2;
+    }
+    return 0;
+}

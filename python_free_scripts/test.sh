@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Set up, build, run the whole test suite; prints ctest's summary line. Pass
+# -DVDBPAINT_SANITIZE=ON (with VDBPAINT_BUILD_DIR=build-asan) to run under ASan + UBSan.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+install_missing_packages
+build_release "$@"
+cd "$BUILD_DIR"
+set +e
+ctest --output-on-failure -j "$JOBS" > ctest.log 2>&1
+rc=$?
+set -e
+grep -E "^[0-9]+% tests passed|tests failed|FAILED|Failed|\*\*\*" ctest.log | tail -40
+exit $rc

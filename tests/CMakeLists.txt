@@ -1,0 +1,9 @@
+include(GoogleTest)
+file(GLOB_RECURSE VDBPAINT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(vdbpaint_tests ${VDBPAINT_TEST_SOURCES})
+target_link_libraries(vdbpaint_tests PRIVATE vdbpaint GTest::gtest GTest::gtest_main)
+target_compile_definitions(vdbpaint_tests PRIVATE
+  VDBPAINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  VDBPAINT_CLI="$<TARGET_FILE:vdbpaint_cli>")
+add_dependencies(vdbpaint_tests vdbpaint_cli)
+gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,32 @@
+#pragma once
+/// @file DccExport.h
+/// @brief A .vdb for Houdini and Blender: only grid types OpenVDB registers, standard names.
+///
+/// Grids written:
+/// - "surface" FloatGrid, level-set class: re-distanced signed distance (metres, negative inside),
+///   background = truncation, after signed flood fill (see Surface.h).
+/// - "density" FloatGrid, fog-volume class: 0 outside, ramping to 1 one truncation inside
+///   (tools::sdfToFogVolume of "surface").
+/// - "color"   Vec3fGrid: RGB 0..1 on the observed voxels.
+/// - "label"   Int32Grid: class id per observed voxel, 0 = unlabeled (all 0 until labels exist).
+/// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_classes" (the class table as text,
+/// one "id name r g b" per line).
+
+#include "vdbpaint/scene/Scene.h"
+
+#include <filesystem>
+#include <string>
+
+namespace vdbpaint {
+
+struct DccExportOptions {
+    std::string compression = "blosc"; ///< blosc | zip | none
+};
+
+/// Builds the DCC grids of @a scene (surface, density, color, label), in that order.
+openvdb::GridPtrVec dccGrids(const Scene& scene);
+
+/// Writes dccGrids() to @a file atomically. @throw InputError naming the file on failure.
+void exportDccVdb(const Scene& scene, const std::filesystem::path& file, const DccExportOptions& options = {});
+
+} // namespace vdbpaint

@@ -1,0 +1,45 @@
+#pragma once
+/// @file SequenceFusion.h
+/// @brief Fusing a whole sequence: frame selection, read-ahead, damaged-frame policy, timings.
+///
+/// The next frame is read (decoded) on a second thread while the current one is integrated.
+/// A damaged frame (FrameError) is skipped and reported, or, when @c strict, rethrown.
+
+#include "vdbpaint/fusion/TsdfIntegrator.h"
+#include "vdbpaint/io/SequenceReader.h"
+
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace vdbpaint {
+
+/// Frames first, first+step, ... below last (last is exclusive, like Python's range).
+struct FrameRange {
+    size_t first = 0;
+    size_t last = std::numeric_limits<size_t>::max();
+    size_t step = 1;
+    /// The indices within a sequence of @a size frames.
+    std::vector<size_t> indices(size_t size) const;
+};
+
+/// Parses "FIRST:LAST:STEP", "FIRST:LAST" or "FIRST:" (to the end); empty = all frames.
+/// @throw InputError naming --frames for malformed text or step 0.
+FrameRange parseFrameRange(const std::string& text);
+
+struct SequenceFusionReport {
+    size_t fused = 0;
+    std::vector<std::string> skipped;   ///< "file: reason" of each skipped frame
+    std::vector<double> integrationMs;  ///< per fused frame, integration only (no reading)
+    double medianIntegrationMs() const;
+};
+
+/// Called after each frame: (frames done, frames total, integration ms of this frame or -1 if skipped).
+using FusionProgress = std::function<void(size_t, size_t, double)>;
+
+SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRange& range, TsdfIntegrator& integrator,
+                                  bool strict, const FusionProgress& progress = {});
+
+} // namespace vdbpaint

@@ -1,0 +1,261 @@
+#include "vdbpaint/fusion/TsdfIntegrator.h"
+
+#include "vdbpaint/core/Error.h"
+
+#include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace vdbpaint {
+
+namespace internal {
+
+using LeafT = openvdb::FloatTree::LeafNodeType;
+using ColorLeafT = openvdb::Vec3fTree::LeafNodeType;
+constexpr int kLeafDim = static_cast<int>(LeafT::DIM);
+
+/// Packs a leaf origin into one 64-bit key so origins sort and de-duplicate cheaply.
+inline uint64_t packLeaf(const openvdb::Coord& c)
+{
+    const auto f = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>((v >> 3) + (1 << 20))) & 0x1FFFFF; };
+    return (f(c.x()) << 42) | (f(c.y()) << 21) | f(c.z());
+}
+inline openvdb::Coord unpackLeaf(uint64_t k)
+{
+    const auto g = [](uint64_t v) { return (static_cast<int>(v & 0x1FFFFF) - (1 << 20)) * 8; };
+    return openvdb::Coord(g(k >> 42), g(k >> 21), g(k));
+}
+
+/// The camera as the inner loops need it: world-to-camera rotation/translation in float.
+struct ProjectionT {
+    Eigen::Matrix3f rotation;     // world -> camera
+    Eigen::Vector3f translation;  // world -> camera
+    float fx, fy, cx, cy;
+    int width, height;
+};
+
+/// Collects the origins of the leaves that the truncation band of @a frame passes through.
+std::vector<openvdb::Coord> bandLeaves(const RgbdFrame& frame, const FusionParams& p, double voxelSize,
+                                       double truncation)
+{
+    const cv::Mat& depth = frame.depth;
+    const Intrinsics& k = frame.intrinsics;
+    const Eigen::Matrix3d r = frame.cameraToWorld.linear();
+    const double inv = 1.0 / voxelSize;
+    const Eigen::Vector3d t = frame.cameraToWorld.translation() * inv;
+    const int stride = p.pixelStride;
+    const int rows = (depth.rows + stride - 1) / stride;
+
+    tbb::enumerable_thread_specific<std::vector<uint64_t>> local;
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& range) {
+        std::vector<uint64_t>& keys = local.local();
+        // A small direct-mapped cache of recent keys: neighbouring pixels mostly hit the same few
+        // leaves, so this removes nearly all duplicates before the global sort.
+        constexpr size_t kCache = 512;
+        uint64_t recent[kCache];
+        std::fill(recent, recent + kCache, ~uint64_t(0));
+        for (int row = range.begin(); row < range.end(); ++row) {
+            const int v = row * stride;
+            const float* d = depth.ptr<float>(v);
+            for (int u = 0; u < depth.cols; u += stride) {
+                const double z = d[u];
+                if (!(z >= p.minDepth && z <= p.maxDepth)) continue;
+                const Eigen::Vector3d ray = r * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0) * inv;
+                for (const double zz : {z - truncation, z, z + truncation}) {
+                    const Eigen::Vector3d w = ray * zz + t;
+                    const openvdb::Coord c(static_cast<int>(std::floor(w.x() + 0.5)) & ~(kLeafDim - 1),
+                                           static_cast<int>(std::floor(w.y() + 0.5)) & ~(kLeafDim - 1),
+                                           static_cast<int>(std::floor(w.z() + 0.5)) & ~(kLeafDim - 1));
+                    const uint64_t key = packLeaf(c);
+                    uint64_t& slot = recent[(key ^ (key >> 21) ^ (key >> 42)) % kCache];
+                    if (slot == key) continue;
+                    slot = key;
+                    keys.push_back(key);
+                }
+            }
+        }
+    });
+    std::vector<uint64_t> all;
+    for (auto& keys : local) all.insert(all.end(), keys.begin(), keys.end());
+    std::sort(all.begin(), all.end());
+    all.erase(std::unique(all.begin(), all.end()), all.end());
+    std::vector<openvdb::Coord> origins(all.size());
+    std::transform(all.begin(), all.end(), origins.begin(), unpackLeaf);
+    return origins;
+}
+
+struct LeafSet {
+    LeafT* sdf;
+    LeafT* weight;
+    ColorLeafT* color;
+};
+
+/// Updates every voxel of one leaf from the frame. Returns the number of voxels updated.
+/// Templated on colour so the colour-free path carries no per-voxel branch.
+template <bool kColor>
+size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* depthData, const uint8_t* colorData,
+                     float minDepth, float maxDepth, float maxWeight, float voxelSize, float truncation)
+{
+    const openvdb::Coord o = leaf.sdf->origin();
+    // Pixel coordinates are (A / Z, B / Z) with A = fx X + cx Z, B = fy Y + cy Z; A, B and Z are
+    // linear in the voxel index, so the inner loop only adds increments and divides once.
+    const Eigen::Vector3f originWorld(o.x() * voxelSize, o.y() * voxelSize, o.z() * voxelSize);
+    const Eigen::Matrix3f toPixel = (Eigen::Matrix3f() << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1).finished();
+    const Eigen::Vector3f base = toPixel * (cam.rotation * originWorld + cam.translation);
+    const Eigen::Matrix3f step = toPixel * cam.rotation * voxelSize;
+    const float dzA = step(0, 2), dzB = step(1, 2), dzZ = step(2, 2);
+
+    float* const sdf = leaf.sdf->buffer().data();
+    float* const weight = leaf.weight->buffer().data();
+    openvdb::Vec3f* const rgb = kColor ? leaf.color->buffer().data() : nullptr;
+    const int w = cam.width;
+    const float maxU = float(cam.width) - 0.5f, maxV = float(cam.height) - 0.5f;
+    const float nearZ = minDepth - truncation;
+    LeafT::NodeMaskType touched;
+
+    size_t updated = 0;
+    for (int x = 0; x < kLeafDim; ++x) {
+        for (int y = 0; y < kLeafDim; ++y) {
+            const Eigen::Vector3f q = base + step.col(0) * float(x) + step.col(1) * float(y);
+            float A = q.x(), B = q.y(), Z = q.z();
+            const int offset0 = (x << 6) | (y << 3);
+            for (int z = 0; z < kLeafDim; ++z, A += dzA, B += dzB, Z += dzZ) {
+                if (Z < nearZ) continue;
+                const float invZ = 1.0f / Z;
+                const float uf = A * invZ, vf = B * invZ;
+                if (!(uf >= -0.5f && vf >= -0.5f && uf < maxU && vf < maxV)) continue;
+                const int pixel = static_cast<int>(vf + 0.5f) * w + static_cast<int>(uf + 0.5f);
+                const float d = depthData[pixel];
+                if (!(d >= minDepth && d <= maxDepth)) continue;
+                const float dist = d - Z;
+                if (dist < -truncation) continue; // occluded: behind the measured surface
+                const float tsdf = std::min(dist, truncation);
+                const int i = offset0 | z;
+                const float w0 = weight[i];
+                const float inv1 = 1.0f / (w0 + 1.0f);
+                sdf[i] = (sdf[i] * w0 + tsdf) * inv1;
+                weight[i] = std::min(w0 + 1.0f, maxWeight);
+                if constexpr (kColor) {
+                    const uint8_t* c = colorData + 3 * pixel;
+                    const float keep = w0 * inv1, add = inv1 * (1.0f / 255.0f);
+                    openvdb::Vec3f& out = rgb[i];
+                    out[0] = out[0] * keep + float(c[0]) * add;
+                    out[1] = out[1] * keep + float(c[1]) * add;
+                    out[2] = out[2] * keep + float(c[2]) * add;
+                }
+                touched.setOn(i);
+                ++updated;
+            }
+        }
+    }
+    // Activity is set once per leaf rather than bit by bit in the loop.
+    leaf.sdf->setValueMask(leaf.sdf->getValueMask() | touched);
+    leaf.weight->setValueMask(leaf.weight->getValueMask() | touched);
+    if constexpr (kColor) leaf.color->setValueMask(leaf.color->getValueMask() | touched);
+    return updated;
+}
+
+/// Orders leaves by where their centres project, in 32-pixel tiles, so that consecutive leaves
+/// read neighbouring depth and colour pixels (the images do not fit in L2).
+void sortByImageTile(std::vector<LeafSet>& leaves, const ProjectionT& cam, float voxelSize)
+{
+    std::vector<std::pair<uint32_t, LeafSet>> keyed(leaves.size());
+    const float half = 0.5f * kLeafDim * voxelSize;
+    for (size_t i = 0; i < leaves.size(); ++i) {
+        const openvdb::Coord o = leaves[i].sdf->origin();
+        const Eigen::Vector3f c = cam.rotation * Eigen::Vector3f(o.x() * voxelSize + half, o.y() * voxelSize + half,
+                                                                 o.z() * voxelSize + half) + cam.translation;
+        const float z = std::max(c.z(), 1e-3f);
+        const int u = std::clamp(static_cast<int>((cam.fx * c.x() / z + cam.cx) / 32.0f), 0, 255);
+        const int v = std::clamp(static_cast<int>((cam.fy * c.y() / z + cam.cy) / 32.0f), 0, 255);
+        keyed[i] = {static_cast<uint32_t>((v << 8) | u), leaves[i]};
+    }
+    std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t i = 0; i < leaves.size(); ++i) leaves[i] = keyed[i].second;
+}
+
+} // namespace internal
+
+TsdfIntegrator::TsdfIntegrator(Scene& scene, const FusionParams& params) : mScene(scene), mParams(params)
+{
+    if (!(params.minDepth >= 0 && params.minDepth < params.maxDepth))
+        throw InputError(fmt::format("depth range {}-{} m is empty", params.minDepth, params.maxDepth));
+    if (params.pixelStride < 1) throw InputError("pixel stride must be >= 1");
+    if (!(params.maxWeight >= 1)) throw InputError("max weight must be >= 1");
+}
+
+IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
+{
+    using namespace internal;
+    if (frame.depth.type() != CV_32FC1 || frame.depth.empty())
+        throw FrameError(fmt::format("{}: depth must be a non-empty 32-bit float image", frame.name));
+    if (!frame.color.empty() && (frame.color.size() != frame.depth.size() || frame.color.type() != CV_8UC3))
+        throw FrameError(fmt::format("{}: colour is {}x{}, depth is {}x{}", frame.name, frame.color.cols,
+                                     frame.color.rows, frame.depth.cols, frame.depth.rows));
+    if (!frame.intrinsics.valid()) throw FrameError(fmt::format("{}: invalid intrinsics", frame.name));
+    const cv::Mat depth = frame.depth.isContinuous() ? frame.depth : frame.depth.clone();
+    const cv::Mat color = frame.color.empty() || frame.color.isContinuous() ? frame.color : frame.color.clone();
+
+    const double voxel = mScene.voxelSize();
+    const double trunc = mScene.truncation();
+    IntegrationStats stats;
+
+    // Pass 1: allocate the band's leaves in all three trees (serial: it changes the trees).
+    const std::vector<openvdb::Coord> origins = bandLeaves(frame, mParams, voxel, trunc);
+    std::vector<LeafSet> leaves(origins.size());
+    {
+        openvdb::FloatTree& sdfTree = mScene.sdf->tree();
+        openvdb::FloatTree& weightTree = mScene.weight->tree();
+        openvdb::Vec3fTree& colorTree = mScene.color->tree();
+        openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree), weightAcc(weightTree);
+        openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(colorTree);
+        for (size_t i = 0; i < origins.size(); ++i) {
+            LeafT* s = sdfAcc.probeLeaf(origins[i]);
+            if (!s) {
+                s = sdfAcc.touchLeaf(origins[i]);
+                ++stats.newLeaves;
+            }
+            leaves[i].sdf = s;
+            leaves[i].weight = weightAcc.touchLeaf(origins[i]);
+            leaves[i].color = mParams.integrateColor ? colorAcc.touchLeaf(origins[i]) : nullptr;
+        }
+    }
+    stats.leaves = leaves.size();
+
+    // Pass 2: one task per group of leaves; leaves are disjoint, so no locking.
+    ProjectionT cam;
+    const Pose worldToCamera = frame.cameraToWorld.inverse();
+    cam.rotation = worldToCamera.linear().cast<float>();
+    cam.translation = worldToCamera.translation().cast<float>();
+    cam.fx = static_cast<float>(frame.intrinsics.fx);
+    cam.fy = static_cast<float>(frame.intrinsics.fy);
+    cam.cx = static_cast<float>(frame.intrinsics.cx);
+    cam.cy = static_cast<float>(frame.intrinsics.cy);
+    cam.width = depth.cols;
+    cam.height = depth.rows;
+    sortByImageTile(leaves, cam, static_cast<float>(voxel));
+    const bool useColor = mParams.integrateColor && !color.empty();
+    const float* depthData = depth.ptr<float>();
+    const uint8_t* colorData = useColor ? color.ptr<uint8_t>() : nullptr;
+    const float minDepth = static_cast<float>(mParams.minDepth), maxDepth = static_cast<float>(mParams.maxDepth);
+    stats.voxelsUpdated = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, leaves.size(), 16), size_t(0),
+        [&](const tbb::blocked_range<size_t>& range, size_t count) {
+            for (size_t i = range.begin(); i < range.end(); ++i)
+                count += useColor ? integrateLeaf<true>(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
+                                                         mParams.maxWeight, float(voxel), float(trunc))
+                                  : integrateLeaf<false>(leaves[i], cam, depthData, nullptr, minDepth, maxDepth,
+                                                          mParams.maxWeight, float(voxel), float(trunc));
+            return count;
+        },
+        std::plus<size_t>());
+    return stats;
+}
+
+} // namespace vdbpaint

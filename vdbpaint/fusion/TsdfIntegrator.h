@@ -1,0 +1,58 @@
+#pragma once
+/// @file TsdfIntegrator.h
+/// @brief Truncated signed distance fusion of depth and colour into a Scene (paper section 4).
+///
+/// @code
+/// Scene scene(0.006, 0.024);
+/// TsdfIntegrator integrator(scene, FusionParams{});
+/// for (...) integrator.integrate(frame);   // RgbdFrame from a SequenceReader
+/// @endcode
+///
+/// Each frame runs in two TBB-parallel passes:
+/// 1. Allocation: depth pixels (on a grid of @c pixelStride) are back-projected at d - truncation,
+///    d and d + truncation along their rays; the 8^3 leaves those points fall in are collected,
+///    de-duplicated and allocated in the sdf, weight and colour trees (sparse: only leaves in the
+///    truncation band exist).
+/// 2. Integration: each touched leaf is processed by one task; its voxels are projected into the
+///    depth image with incremental camera coordinates, and updated with the Curless & Levoy
+///    running weighted average D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight).
+/// The signed distance is projective: measured depth minus the voxel's depth along the optical
+/// axis, truncated to +truncation in front; voxels more than one truncation behind the measured
+/// surface are not updated (they are occluded). Updated voxels become active (observed).
+
+#include "vdbpaint/io/RgbdFrame.h"
+#include "vdbpaint/scene/Scene.h"
+
+#include <cstddef>
+
+namespace vdbpaint {
+
+struct FusionParams {
+    double minDepth = 0.2;        ///< metres; nearer depth samples are ignored
+    double maxDepth = 4.0;        ///< metres; farther depth samples are ignored
+    float maxWeight = 128.0f;     ///< cap of the accumulated weight, so the model keeps adapting
+    bool integrateColor = true;   ///< fuse colour (when the frame has colour)
+    int pixelStride = 4;          ///< allocation samples every Nth pixel in x and y (>= 1)
+};
+
+struct IntegrationStats {
+    size_t leaves = 0;          ///< leaves visited this frame
+    size_t newLeaves = 0;       ///< leaves allocated this frame
+    size_t voxelsUpdated = 0;   ///< voxels whose distance was updated
+};
+
+class TsdfIntegrator {
+public:
+    /// @throw InputError if @a params are inconsistent (minDepth >= maxDepth, stride < 1, ...).
+    TsdfIntegrator(Scene& scene, const FusionParams& params);
+
+    /// Fuses one frame. @throw FrameError naming the frame if its depth is not CV_32FC1 or the
+    /// colour size differs from the depth size.
+    IntegrationStats integrate(const RgbdFrame& frame);
+
+private:
+    Scene& mScene;
+    FusionParams mParams;
+};
+
+} // namespace vdbpaint

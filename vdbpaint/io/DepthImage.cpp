@@ -1,0 +1,184 @@
+#include "vdbpaint/io/DepthImage.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/io/internal/Readers.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfTestFile.h>
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <exception>
+#include <string>
+#include <string_view>
+
+namespace vdbpaint {
+
+namespace internal {
+
+namespace {
+
+bool endsWith(const std::string& s, std::string_view suffix)
+{
+    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// "8-bit 3-channel" etc., for messages about an image of the wrong kind.
+std::string describeMatType(const cv::Mat& m)
+{
+    static const char* const kDepthNames[] = {"8-bit", "8-bit signed", "16-bit", "16-bit signed",
+                                              "32-bit integer", "32-bit float", "64-bit float", "16-bit float"};
+    return fmt::format("{} {}-channel", kDepthNames[m.depth()], m.channels());
+}
+
+/// How a channel name ranks as depth, in the order renderers name it: 1 "Z", 2 a layer's "*.Z",
+/// 3 "depth"/"*Depth"/"*.depth" (Blender, Arnold), and only then 4 "R" or 5 "Y" (depth saved as an
+/// image). 0 = not depth.
+int depthChannelRank(const std::string& name)
+{
+    if (name == "Z") return 1;
+    if (endsWith(name, ".Z")) return 2;
+    if (name == "depth" || endsWith(name, "Depth") || endsWith(name, ".depth")) return 3;
+    if (name == "R") return 4;
+    if (name == "Y") return 5;
+    return 0;
+}
+
+/// The best-ranked depth channel (ties: the first by name, ChannelList's order); "" when none.
+std::string findDepthChannel(const Imf::ChannelList& channels)
+{
+    std::string best;
+    int bestRank = 0;
+    for (auto it = channels.begin(); it != channels.end(); ++it) {
+        const int rank = depthChannelRank(it.name());
+        if (rank > 0 && (bestRank == 0 || rank < bestRank)) {
+            best = it.name();
+            bestRank = rank;
+        }
+    }
+    return best;
+}
+
+std::string channelNames(const Imf::ChannelList& channels)
+{
+    std::string out;
+    for (auto it = channels.begin(); it != channels.end(); ++it) out += (out.empty() ? "" : ", ") + std::string(it.name());
+    return out.empty() ? "none" : out;
+}
+
+cv::Mat readExrDepth(const fs::path& file)
+{
+    const std::string path = file.string();
+    if (!Imf::isOpenExrFile(path.c_str())) throw FrameError(fmt::format("{}: not an OpenEXR file", path));
+    cv::Mat depth;
+    try {
+        Imf::InputFile in(path.c_str());
+        const Imf::ChannelList& channels = in.header().channels();
+        const std::string channel = findDepthChannel(channels);
+        if (channel.empty())
+            throw FrameError(fmt::format("{}: no depth channel (Z, *.Z, *Depth, R or Y) among: {}", path,
+                                         channelNames(channels)));
+        const Imath::Box2i window = in.header().dataWindow();
+        const int width = window.max.x - window.min.x + 1;
+        const int height = window.max.y - window.min.y + 1;
+        if (width <= 0 || height <= 0) throw FrameError(fmt::format("{}: empty data window", path));
+        depth.create(height, width, CV_32FC1);
+        Imf::FrameBuffer frameBuffer;
+        // OpenEXR converts HALF/UINT channels to FLOAT on read.
+        frameBuffer.insert(channel, Imf::Slice::Make(Imf::FLOAT, depth.data, window, sizeof(float), depth.step[0]));
+        in.setFrameBuffer(frameBuffer);
+        in.readPixels(window.min.y, window.max.y);
+    } catch (const FrameError&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw FrameError(fmt::format("{}: cannot read OpenEXR depth: {}", path, e.what()));
+    }
+    // Renderers write background as +inf, 0 or a huge value; anything not a positive finite
+    // distance is "no measurement".
+    depth.forEach<float>([](float& z, const int*) {
+        if (!std::isfinite(z) || z <= 0.0f) z = 0.0f;
+    });
+    return depth;
+}
+
+/// cv::imread that reports failures as FrameError instead of an empty Mat or cv::Exception.
+cv::Mat readImage(const fs::path& file, int flags)
+{
+    const std::string path = file.string();
+    if (!isFile(file)) throw FrameError(fmt::format("{}: no such file", path));
+    cv::Mat image;
+    try {
+        image = cv::imread(path, flags);
+    } catch (const cv::Exception& e) {
+        throw FrameError(fmt::format("{}: cannot read image: {}", path, e.what()));
+    }
+    if (image.empty()) throw FrameError(fmt::format("{}: cannot read image (damaged or unsupported format)", path));
+    return image;
+}
+
+cv::Mat readPngDepth(const fs::path& file, double pngScale)
+{
+    constexpr uint16_t kNoReading = 65535;
+    // IMREAD_UNCHANGED keeps the bit depth (IMREAD_ANYDEPTH) and the channel count, so that a
+    // colour image passed as depth is reported rather than silently converted.
+    const cv::Mat raw = readImage(file, cv::IMREAD_UNCHANGED);
+    if (raw.type() != CV_16UC1)
+        throw FrameError(fmt::format("{}: expected a 16-bit single-channel PNG, got {}", file.string(),
+                                     describeMatType(raw)));
+    cv::Mat depth;
+    raw.convertTo(depth, CV_32FC1, 1.0 / pngScale); // 0 stays 0 = invalid
+    // 7-Scenes marks "no reading" with 65535 (58 of redkitchen's 1000 frames, up to 4858 pixels
+    // each); kept, it would be a 65 m ray carving free space through the whole volume.
+    depth.setTo(0.0f, raw == kNoReading);
+    return depth;
+}
+
+} // namespace
+
+} // namespace internal
+
+cv::Mat readDepthImage(const std::filesystem::path& file, double pngScale)
+{
+    if (!(pngScale > 0.0) || !std::isfinite(pngScale))
+        throw FrameError(fmt::format("{}: depth scale must be a positive number, got {}", file.string(), pngScale));
+    if (internal::lowerExtension(file) == ".exr") return internal::readExrDepth(file);
+    return internal::readPngDepth(file, pngScale);
+}
+
+cv::Mat readColorImage(const std::filesystem::path& file)
+{
+    // IMREAD_COLOR always yields 8-bit BGR (grey and 16-bit images are converted).
+    const cv::Mat bgr = internal::readImage(file, cv::IMREAD_COLOR);
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    return rgb;
+}
+
+void writeDepthExr(const std::filesystem::path& file, const cv::Mat& depthMetres)
+{
+    const std::string path = file.string();
+    if (depthMetres.empty() || depthMetres.type() != CV_32FC1)
+        throw InputError(fmt::format("{}: writeDepthExr needs a non-empty CV_32FC1 image", path));
+    try {
+        Imf::Header header(depthMetres.cols, depthMetres.rows);
+        header.compression() = Imf::ZIP_COMPRESSION; // lossless, so a write/read round trip is exact
+        header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+        Imf::OutputFile out(path.c_str(), header);
+        Imf::FrameBuffer frameBuffer;
+        // OutputFile only reads through the slice; the cast is for the API's non-const char*.
+        frameBuffer.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(depthMetres.data)),
+                                           sizeof(float), depthMetres.step[0]));
+        out.setFrameBuffer(frameBuffer);
+        out.writePixels(depthMetres.rows);
+    } catch (const std::exception& e) {
+        throw InputError(fmt::format("{}: cannot write OpenEXR depth: {}", path, e.what()));
+    }
+}
+
+} // namespace vdbpaint

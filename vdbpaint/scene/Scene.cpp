@@ -1,0 +1,144 @@
+#include "vdbpaint/scene/Scene.h"
+
+#include "vdbpaint/core/AtomicFile.h"
+#include "vdbpaint/core/Error.h"
+
+#include <fmt/format.h>
+#include <openvdb/tools/ValueTransformer.h>
+
+#include <fstream>
+#include <mutex>
+
+namespace vdbpaint {
+
+const char* versionString() { return "vdbpaint 0.1.0"; }
+
+void initializeOpenVdb()
+{
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+Scene::Scene(double voxelSize, double truncation)
+    : mVoxelSize(voxelSize), mTruncation(truncation)
+{
+    initializeOpenVdb();
+    if (!(voxelSize > 0) || !(truncation > 0))
+        throw InputError(fmt::format("voxel size ({}) and truncation ({}) must be positive", voxelSize, truncation));
+    mTransform = openvdb::math::Transform::createLinearTransform(voxelSize);
+    sdf = openvdb::FloatGrid::create(static_cast<float>(truncation));
+    sdf->setName("sdf");
+    sdf->setGridClass(openvdb::GRID_LEVEL_SET);
+    sdf->setTransform(mTransform);
+    weight = openvdb::FloatGrid::create(0.0f);
+    weight->setName("weight");
+    weight->setTransform(mTransform);
+    color = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.0f));
+    color->setName("color");
+    color->setTransform(mTransform);
+}
+
+openvdb::Index64 Scene::memoryBytes() const
+{
+    return sdf->memUsage() + weight->memUsage() + color->memUsage();
+}
+
+void writeVdbAtomically(const std::filesystem::path& file, const openvdb::GridPtrVec& grids,
+                        const openvdb::MetaMap& meta, const std::string& compression)
+{
+    initializeOpenVdb();
+    uint32_t flags = 0;
+    if (compression == "blosc") flags = openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
+    else if (compression == "zip") flags = openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK;
+    else if (compression == "none") flags = openvdb::io::COMPRESS_NONE;
+    else throw InputError(fmt::format("unknown compression '{}' (use blosc, zip or none)", compression));
+
+    const std::filesystem::path tmp = temporaryPathFor(file);
+    try {
+        openvdb::io::File out(tmp.string());
+        out.setCompression(flags);
+        out.write(grids, meta);
+        out.close();
+    } catch (const std::exception& e) {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        throw InputError(fmt::format("{}: cannot write: {}", file.string(), e.what()));
+    }
+    commitTemporary(tmp, file);
+}
+
+openvdb::GridPtrVecPtr readVdb(const std::filesystem::path& file, openvdb::MetaMap::Ptr* meta)
+{
+    initializeOpenVdb();
+    if (!std::filesystem::exists(file)) throw InputError(fmt::format("{}: no such file", file.string()));
+    if (std::filesystem::is_directory(file)) throw InputError(fmt::format("{}: is a folder, expected a .vdb file", file.string()));
+    {
+        std::ifstream in(file, std::ios::binary);
+        char magic[8] = {};
+        in.read(magic, 8);
+        // OpenVDB files start with the 64-bit magic number 0x56444220 ("VDB " little-endian).
+        if (!in || !(magic[0] == ' ' && magic[1] == 'B' && magic[2] == 'D' && magic[3] == 'V'))
+            throw InputError(fmt::format("{}: not an OpenVDB file", file.string()));
+    }
+    try {
+        openvdb::io::File in(file.string());
+        in.open();
+        openvdb::GridPtrVecPtr grids = in.getGrids();
+        if (meta) *meta = in.getMetadata();
+        in.close();
+        return grids;
+    } catch (const std::exception& e) {
+        throw InputError(fmt::format("{}: damaged or unreadable VDB file: {}", file.string(), e.what()));
+    }
+}
+
+void Scene::save(const std::filesystem::path& file) const
+{
+    openvdb::MetaMap meta;
+    meta.insertMeta("creator", openvdb::StringMetadata(versionString()));
+    meta.insertMeta("vdbpaint_voxel_size", openvdb::DoubleMetadata(mVoxelSize));
+    meta.insertMeta("vdbpaint_truncation", openvdb::DoubleMetadata(mTruncation));
+    openvdb::GridPtrVec grids{sdf, weight, color};
+    if (label) grids.push_back(label);
+    writeVdbAtomically(file, grids, meta);
+}
+
+Scene Scene::load(const std::filesystem::path& file)
+{
+    openvdb::MetaMap::Ptr meta;
+    openvdb::GridPtrVecPtr grids = readVdb(file, &meta);
+    openvdb::FloatGrid::Ptr sdf, weight;
+    openvdb::Vec3fGrid::Ptr color;
+    openvdb::Int32Grid::Ptr label;
+    for (auto& g : *grids) {
+        if (g->getName() == "sdf") sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+        else if (g->getName() == "weight") weight = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+        else if (g->getName() == "color") color = openvdb::gridPtrCast<openvdb::Vec3fGrid>(g);
+        else if (g->getName() == "label") label = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+    }
+    if (!sdf) throw InputError(fmt::format("{}: not a vdbpaint scene (no float grid named 'sdf')", file.string()));
+    if (!sdf->transform().isLinear() || !sdf->hasUniformVoxels())
+        throw InputError(fmt::format("{}: grid 'sdf' must have a uniform linear transform", file.string()));
+    const double voxel = sdf->voxelSize()[0];
+    double trunc = sdf->background();
+    if (auto m = meta->getMetadata<openvdb::DoubleMetadata>("vdbpaint_truncation")) trunc = m->value();
+    if (!(trunc > 0)) throw InputError(fmt::format("{}: grid 'sdf' has a non-positive background", file.string()));
+    Scene scene(voxel, trunc);
+    scene.mTransform = sdf->transformPtr();
+    scene.sdf = sdf;
+    if (weight) scene.weight = weight;
+    else {
+        // A plain level set: every active voxel counts as observed once.
+        scene.weight = openvdb::FloatGrid::create(0.0f);
+        scene.weight->setName("weight");
+        scene.weight->tree().topologyUnion(sdf->tree());
+        openvdb::tools::foreach(scene.weight->beginValueOn(), [](const openvdb::FloatGrid::ValueOnIter& it) { it.setValue(1.0f); });
+    }
+    if (color) scene.color = color;
+    scene.label = label;
+    scene.weight->setTransform(scene.mTransform);
+    scene.color->setTransform(scene.mTransform);
+    return scene;
+}
+
+} // namespace vdbpaint

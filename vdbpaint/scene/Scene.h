@@ -1,0 +1,68 @@
+#pragma once
+/// @file Scene.h
+/// @brief The Scene owns every OpenVDB grid of a volume over one transform; save/load = one .vdb.
+///
+/// Grids (names as stored in the file):
+/// - "sdf"    FloatGrid, level-set class: truncated signed distance in metres, positive in front of
+///            the surface, background = +truncation. Active voxels = observed voxels (weight > 0).
+/// - "weight" FloatGrid: accumulated fusion weight (unitless, capped), background 0.
+/// - "color"  Vec3fGrid: RGB in 0..1, background 0.
+/// The three share one topology; operators work leaf by leaf over "sdf" and probe the others.
+/// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_voxel_size", "vdbpaint_truncation".
+
+#include <openvdb/openvdb.h>
+
+#include <filesystem>
+#include <string>
+
+namespace vdbpaint {
+
+class Scene {
+public:
+    /// @param voxelSize  voxel edge length, metres
+    /// @param truncation truncation distance of the signed distance, metres
+    Scene(double voxelSize, double truncation);
+
+    double voxelSize() const { return mVoxelSize; }
+    double truncation() const { return mTruncation; }
+    const openvdb::math::Transform::Ptr& transform() const { return mTransform; }
+
+    openvdb::FloatGrid::Ptr sdf;
+    openvdb::FloatGrid::Ptr weight;
+    openvdb::Vec3fGrid::Ptr color;
+    /// "label" Int32Grid of class ids (0 = unlabeled); null until the scene is labelled.
+    openvdb::Int32Grid::Ptr label;
+
+    /// Number of observed voxels.
+    openvdb::Index64 activeVoxelCount() const { return sdf->activeVoxelCount(); }
+    /// Bytes held by all grids.
+    openvdb::Index64 memoryBytes() const;
+
+    /// Writes all grids and metadata to @a file (Blosc-compressed), through a temporary file that
+    /// is renamed at the end, so an interrupted save leaves an older file intact.
+    void save(const std::filesystem::path& file) const;
+    /// @throw InputError naming the file when it is missing, not a VDB, damaged, or not a
+    /// vdbpaint scene (no "sdf" grid).
+    static Scene load(const std::filesystem::path& file);
+
+private:
+    double mVoxelSize, mTruncation;
+    openvdb::math::Transform::Ptr mTransform;
+};
+
+/// Calls openvdb::initialize() once.
+void initializeOpenVdb();
+
+/// The version string written as file metadata.
+const char* versionString();
+
+/// Writes @a grids to @a file through "<file>.tmp-<pid>" + rename. @a compression is one of
+/// "blosc", "zip", "none". @throw InputError naming the file on failure.
+void writeVdbAtomically(const std::filesystem::path& file, const openvdb::GridPtrVec& grids,
+                        const openvdb::MetaMap& meta, const std::string& compression = "blosc");
+
+/// Reads every grid of @a file. @throw InputError naming the file when it is missing, not a VDB
+/// or damaged.
+openvdb::GridPtrVecPtr readVdb(const std::filesystem::path& file, openvdb::MetaMap::Ptr* meta = nullptr);
+
+} // namespace vdbpaint
