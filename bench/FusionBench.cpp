@@ -1,12 +1,13 @@
 // Integration speed: ms per 640x480 frame at 6 mm voxels, 24 mm truncation, colour on.
 // Frames come from ../shared/data/7scenes-redkitchen (real Kinect data) when present, else from
-// the built-in synthetic sample rendered at 640x480. Each iteration integrates the next of 100
+// the built-in synthetic sample rendered at 640x480. The argument is the number of TBB threads. Each iteration integrates the next of 100
 // preloaded frames into one persistent scene, so the figure is steady-state (allocation included).
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
 #include "vdbpaint/sample/SyntheticScene.h"
 
 #include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
 
 #include <filesystem>
 #include <random>
@@ -19,7 +20,9 @@ std::vector<vdbpaint::RgbdFrame> loadFrames(std::string& source)
     const std::filesystem::path real = std::filesystem::path(VDBPAINT_SOURCE_DIR) / ".." / "shared" / "data" / "7scenes-redkitchen";
     if (std::filesystem::exists(real)) {
         auto seq = vdbpaint::openSequence(real);
-        for (size_t i = 0; i < 100; ++i) frames.push_back(seq->read(i));
+        for (size_t i = 0; i < 100; ++i) {
+            frames.push_back(seq->read(i));
+        }
         source = "7scenes-redkitchen";
         return frames;
     }
@@ -41,6 +44,7 @@ std::vector<vdbpaint::RgbdFrame> loadFrames(std::string& source)
 
 void BM_Integrate640x480(benchmark::State& state)
 {
+    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(state.range(0)));
     static std::string source;
     static const std::vector<vdbpaint::RgbdFrame> frames = loadFrames(source);
     vdbpaint::Scene scene(0.006, 0.024);
@@ -53,7 +57,7 @@ void BM_Integrate640x480(benchmark::State& state)
     state.SetLabel(source);
     state.counters["voxels_per_frame"] = benchmark::Counter(double(voxels) / double(n));
 }
-BENCHMARK(BM_Integrate640x480)->Unit(benchmark::kMillisecond)->Iterations(100)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_Integrate640x480)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(100)->Repetitions(5)->ReportAggregatesOnly(true);
 
 } // namespace
 

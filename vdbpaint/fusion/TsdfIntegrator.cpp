@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace vdbpaint {
@@ -90,17 +91,63 @@ std::vector<openvdb::Coord> bandLeaves(const RgbdFrame& frame, const FusionParam
     return origins;
 }
 
+/// Min and max valid depth over 8x8-pixel tiles: bounds the depth a leaf's footprint can see, so
+/// voxels that cannot be within the band are rejected on their z alone, before any projection.
+struct DepthTiles {
+    static constexpr int kTile = 8;
+    int cols = 0, rows = 0;
+    std::vector<float> lo, hi; // lo > hi for a tile without valid depth
+
+    DepthTiles(const cv::Mat& depth, float minDepth, float maxDepth)
+        : cols((depth.cols + kTile - 1) / kTile), rows((depth.rows + kTile - 1) / kTile),
+          lo(size_t(cols) * rows, std::numeric_limits<float>::max()), hi(size_t(cols) * rows, -std::numeric_limits<float>::max())
+    {
+        tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& r) {
+            for (int ty = r.begin(); ty < r.end(); ++ty)
+                for (int v = ty * kTile; v < std::min(depth.rows, (ty + 1) * kTile); ++v) {
+                    const float* d = depth.ptr<float>(v);
+                    for (int u = 0; u < depth.cols; ++u) {
+                        if (!(d[u] >= minDepth && d[u] <= maxDepth)) continue;
+                        const size_t t = size_t(ty) * cols + u / kTile;
+                        lo[t] = std::min(lo[t], d[u]);
+                        hi[t] = std::max(hi[t], d[u]);
+                    }
+                }
+        });
+    }
+
+    /// Depth range over the pixel rectangle [u0, u1] x [v0, v1] (clamped); false if no valid depth.
+    bool range(int u0, int u1, int v0, int v1, float& outLo, float& outHi) const
+    {
+        const int tx0 = std::max(0, u0 / kTile), tx1 = std::min(cols - 1, u1 / kTile);
+        const int ty0 = std::max(0, v0 / kTile), ty1 = std::min(rows - 1, v1 / kTile);
+        outLo = std::numeric_limits<float>::max();
+        outHi = -std::numeric_limits<float>::max();
+        for (int ty = ty0; ty <= ty1; ++ty)
+            for (int tx = tx0; tx <= tx1; ++tx) {
+                outLo = std::min(outLo, lo[size_t(ty) * cols + tx]);
+                outHi = std::max(outHi, hi[size_t(ty) * cols + tx]);
+            }
+        return outLo <= outHi;
+    }
+};
+
 struct LeafSet {
     LeafT* sdf;
     LeafT* weight;
     ColorLeafT* color;
 };
 
+using Column = Eigen::Array<float, kLeafDim, 1>;
+using ColumnI = Eigen::Array<int, kLeafDim, 1>;
+const Column kColumnIndex = Column::LinSpaced(kLeafDim, 0.0f, float(kLeafDim - 1));
+
 /// Updates every voxel of one leaf from the frame. Returns the number of voxels updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
 template <bool kColor>
-size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* depthData, const uint8_t* colorData,
-                     float minDepth, float maxDepth, float maxWeight, float voxelSize, float truncation)
+size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const DepthTiles& tiles, const float* depthData,
+                     const uint8_t* colorData, float minDepth, float maxDepth, float maxWeight, float voxelSize,
+                     float truncation, float farthestFront)
 {
     const openvdb::Coord o = leaf.sdf->origin();
     // Pixel coordinates are (A / Z, B / Z) with A = fx X + cx Z, B = fy Y + cy Z; A, B and Z are
@@ -116,41 +163,84 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* d
     openvdb::Vec3f* const rgb = kColor ? leaf.color->buffer().data() : nullptr;
     const int w = cam.width;
     const float maxU = float(cam.width) - 0.5f, maxV = float(cam.height) - 0.5f;
-    const float nearZ = minDepth - truncation;
+    // The depth range the leaf's footprint sees bounds the z of the voxels that can be updated.
+    float nearZ = minDepth - truncation, farZ = std::numeric_limits<float>::max();
+    {
+        float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
+        bool allInFront = true;
+        for (int c = 0; c < 8; ++c) {
+            const Eigen::Vector3f q = base + step * Eigen::Vector3f(float(c & 1), float((c >> 1) & 1), float(c >> 2)) * float(kLeafDim - 1);
+            if (q.z() < 1e-3f) {
+                allInFront = false;
+                break;
+            }
+            u0 = std::min(u0, q.x() / q.z());
+            u1 = std::max(u1, q.x() / q.z());
+            v0 = std::min(v0, q.y() / q.z());
+            v1 = std::max(v1, q.y() / q.z());
+        }
+        if (allInFront) {
+            if (u1 < -0.5f || v1 < -0.5f || u0 > maxU || v0 > maxV) return 0;
+            float lo, hi;
+            if (!tiles.range(int(std::max(u0, 0.0f)), int(std::min(u1, maxU)) + 1, int(std::max(v0, 0.0f)),
+                             int(std::min(v1, maxV)) + 1, lo, hi))
+                return 0;
+            farZ = hi + truncation;
+            if (farthestFront < std::numeric_limits<float>::max()) nearZ = std::max(nearZ, lo - farthestFront);
+        }
+    }
     LeafT::NodeMaskType touched;
 
+    // Each z column of 8 voxels runs branch-free through projection, depth gather and the band
+    // test (the band test's outcome is data-dependent: branching on it mispredicts); only the
+    // voxels that pass are then updated.
     size_t updated = 0;
+    alignas(32) float Zs[kLeafDim], sd[kLeafDim];
+    alignas(32) int pixel[kLeafDim];
+    const int lastPixel = w * cam.height - 1;
     for (int x = 0; x < kLeafDim; ++x) {
         for (int y = 0; y < kLeafDim; ++y) {
             const Eigen::Vector3f q = base + step.col(0) * float(x) + step.col(1) * float(y);
-            float A = q.x(), B = q.y(), Z = q.z();
             const int offset0 = (x << 6) | (y << 3);
-            for (int z = 0; z < kLeafDim; ++z, A += dzA, B += dzB, Z += dzZ) {
-                if (Z < nearZ) continue;
-                const float invZ = 1.0f / Z;
-                const float uf = A * invZ, vf = B * invZ;
-                if (!(uf >= -0.5f && vf >= -0.5f && uf < maxU && vf < maxV)) continue;
-                const int pixel = static_cast<int>(vf + 0.5f) * w + static_cast<int>(uf + 0.5f);
-                const float d = depthData[pixel];
-                if (!(d >= minDepth && d <= maxDepth)) continue;
-                const float dist = d - Z;
-                if (dist < -truncation) continue; // occluded: behind the measured surface
-                const float tsdf = std::min(dist, truncation);
+            // Eigen packets: the projection of all 8 voxels of the column at once.
+            const Column A = q.x() + dzA * kColumnIndex, B = q.y() + dzB * kColumnIndex, Z = q.z() + dzZ * kColumnIndex;
+            const Column invZ = Z.max(1e-3f).inverse();
+            const Column uf = A * invZ, vf = B * invZ;
+            const auto in = (Z >= nearZ) && (Z <= farZ) && (uf >= -0.5f) && (vf >= -0.5f) && (uf < maxU) && (vf < maxV);
+            const ColumnI p = ((vf + 0.5f).cast<int>() * w + (uf + 0.5f).cast<int>()).max(0).min(lastPixel);
+            unsigned inside = 0;
+            for (int z = 0; z < kLeafDim; ++z) {
+                pixel[z] = p[z];
+                Zs[z] = Z[z];
+                inside |= unsigned(in[z]) << z;
+            }
+            if (!inside) continue;
+            unsigned valid = 0;
+            for (int z = 0; z < kLeafDim; ++z) {
+                const float d = depthData[pixel[z]];
+                const float dist = d - Zs[z];
+                sd[z] = dist;
+                valid |= unsigned(d >= minDepth && d <= maxDepth && dist >= -truncation && dist <= farthestFront) << z;
+            }
+            valid &= inside;
+            if (!valid) continue;
+            touched.getWord<uint8_t>(offset0 >> 3) |= static_cast<uint8_t>(valid);
+            updated += static_cast<size_t>(__builtin_popcount(valid));
+            for (unsigned m = valid; m; m &= m - 1) {
+                const int z = __builtin_ctz(m);
                 const int i = offset0 | z;
                 const float w0 = weight[i];
                 const float inv1 = 1.0f / (w0 + 1.0f);
-                sdf[i] = (sdf[i] * w0 + tsdf) * inv1;
+                sdf[i] = (sdf[i] * w0 + std::min(sd[z], truncation)) * inv1;
                 weight[i] = std::min(w0 + 1.0f, maxWeight);
                 if constexpr (kColor) {
-                    const uint8_t* c = colorData + 3 * pixel;
+                    const uint8_t* c = colorData + 3 * pixel[z];
                     const float keep = w0 * inv1, add = inv1 * (1.0f / 255.0f);
                     openvdb::Vec3f& out = rgb[i];
                     out[0] = out[0] * keep + float(c[0]) * add;
                     out[1] = out[1] * keep + float(c[1]) * add;
                     out[2] = out[2] * keep + float(c[2]) * add;
                 }
-                touched.setOn(i);
-                ++updated;
             }
         }
     }
@@ -244,14 +334,16 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     const float* depthData = depth.ptr<float>();
     const uint8_t* colorData = useColor ? color.ptr<uint8_t>() : nullptr;
     const float minDepth = static_cast<float>(mParams.minDepth), maxDepth = static_cast<float>(mParams.maxDepth);
+    const float farthestFront = mParams.carveFreeSpace ? std::numeric_limits<float>::max() : static_cast<float>(trunc);
+    const DepthTiles tiles(depth, minDepth, maxDepth);
     stats.voxelsUpdated = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, leaves.size(), 16), size_t(0),
         [&](const tbb::blocked_range<size_t>& range, size_t count) {
             for (size_t i = range.begin(); i < range.end(); ++i)
-                count += useColor ? integrateLeaf<true>(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
-                                                         mParams.maxWeight, float(voxel), float(trunc))
-                                  : integrateLeaf<false>(leaves[i], cam, depthData, nullptr, minDepth, maxDepth,
-                                                          mParams.maxWeight, float(voxel), float(trunc));
+                count += useColor ? integrateLeaf<true>(leaves[i], cam, tiles, depthData, colorData, minDepth, maxDepth,
+                                                         mParams.maxWeight, float(voxel), float(trunc), farthestFront)
+                                  : integrateLeaf<false>(leaves[i], cam, tiles, depthData, nullptr, minDepth, maxDepth,
+                                                          mParams.maxWeight, float(voxel), float(trunc), farthestFront);
             return count;
         },
         std::plus<size_t>());

@@ -17,8 +17,9 @@
 ///    depth image with incremental camera coordinates, and updated with the Curless & Levoy
 ///    running weighted average D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight).
 /// The signed distance is projective: measured depth minus the voxel's depth along the optical
-/// axis, truncated to +truncation in front; voxels more than one truncation behind the measured
-/// surface are not updated (they are occluded). Updated voxels become active (observed).
+/// axis. Only voxels within one truncation of the measured surface are updated (farther behind
+/// they are occluded; farther in front is free space, updated to +truncation only with
+/// @c carveFreeSpace). Updated voxels become active (observed).
 
 #include "vdbpaint/io/RgbdFrame.h"
 #include "vdbpaint/scene/Scene.h"
@@ -33,6 +34,10 @@ struct FusionParams {
     float maxWeight = 128.0f;     ///< cap of the accumulated weight, so the model keeps adapting
     bool integrateColor = true;   ///< fuse colour (when the frame has colour)
     int pixelStride = 4;          ///< allocation samples every Nth pixel in x and y (>= 1)
+    /// Also update voxels of allocated leaves that lie more than one truncation in front of the
+    /// measured surface (free space), erasing stale surfaces there. Off by default, as in
+    /// vdbfusion: only the band |d - z| <= truncation is updated, which halves the memory traffic.
+    bool carveFreeSpace = false;
 };
 
 struct IntegrationStats {
