@@ -22,10 +22,10 @@ void addInfoCommand(CLI::App& app)
         for (const auto& g : *grids) {
             const openvdb::CoordBBox box = g->evalActiveVoxelBoundingBox();
             const openvdb::BBoxd world = g->transform().indexToWorld(box);
-            const char* cls = g->getGridClass() == openvdb::GRID_LEVEL_SET   ? "level set"
-                              : g->getGridClass() == openvdb::GRID_FOG_VOLUME ? "fog volume"
+            const char* cls = g->getGridClass() == openvdb::GRID_LEVEL_SET   ? " level set"
+                              : g->getGridClass() == openvdb::GRID_FOG_VOLUME ? " fog volume"
                                                                              : "";
-            fmt::print("  grid '{}': {} {}, voxel {:.4g} m, {} active voxels, {:.2f} MiB\n", g->getName(), g->valueType(), cls,
+            fmt::print("  grid '{}': {}{}, voxel {:.4g} m, {} active voxels, {:.2f} MiB\n", g->getName(), g->valueType(), cls,
                        g->voxelSize()[0], g->activeVoxelCount(), double(g->memUsage()) / (1024.0 * 1024.0));
             if (!box.empty())
                 fmt::print("    bounds [{:.3f}, {:.3f}, {:.3f}] - [{:.3f}, {:.3f}, {:.3f}] m\n", world.min().x(), world.min().y(),

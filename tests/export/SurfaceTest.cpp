@@ -124,6 +124,10 @@ TEST(DccExport, GridsAreRegisteredTypesWithStandardNames)
         ASSERT_GE(*it, 0.0f);
         ASSERT_LE(*it, 1.0f);
     }
+    // The fog is a shell inside the surface, not a flood-filled (unbounded) interior.
+    EXPECT_GT(density->activeVoxelCount(), 0u);
+    EXPECT_LE(density->activeVoxelCount(), byName["surface"]->activeVoxelCount());
+    EXPECT_FALSE(density->tree().hasActiveTiles());
     auto label = openvdb::gridPtrCast<openvdb::Int32Grid>(byName["label"]);
     EXPECT_EQ(label->activeVoxelCount(), scene.activeVoxelCount());
     for (auto it = label->cbeginValueOn(); it; ++it) ASSERT_EQ(*it, 0);

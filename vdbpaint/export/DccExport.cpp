@@ -2,7 +2,8 @@
 
 #include "vdbpaint/export/Surface.h"
 
-#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tree/LeafManager.h>
 
 namespace vdbpaint {
 
@@ -10,8 +11,29 @@ openvdb::GridPtrVec dccGrids(const Scene& scene)
 {
     openvdb::FloatGrid::Ptr surface = redistancedSurface(scene);
 
-    openvdb::FloatGrid::Ptr density = surface->deepCopy();
-    openvdb::tools::sdfToFogVolume(*density);
+    // A scan is an open surface, so its flood-filled "inside" is unbounded; sdfToFogVolume would
+    // fill it with dense tiles. The fog is instead the inner half of the band: 0 at the surface,
+    // ramping to 1 one truncation inside, and empty beyond.
+    const float trunc = static_cast<float>(scene.truncation());
+    openvdb::FloatGrid::Ptr density = openvdb::FloatGrid::create(0.0f);
+    density->setTransform(scene.transform()->copy());
+    density->tree().topologyUnion(surface->tree());
+    density->tree().voxelizeActiveTiles();
+    {
+        openvdb::tree::LeafManager<openvdb::FloatTree> leaves(density->tree());
+        leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+            openvdb::tree::ValueAccessor<const openvdb::FloatTree> sdf(surface->tree());
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const float fog = openvdb::math::Clamp(-sdf.getValue(it.getCoord()) / trunc, 0.0f, 1.0f);
+                if (fog > 0.0f) it.setValue(fog);
+                else {
+                    it.setValue(0.0f);
+                    it.setValueOff();
+                }
+            }
+        });
+    }
+    openvdb::tools::pruneInactive(density->tree());
     density->setName("density");
     density->setGridClass(openvdb::GRID_FOG_VOLUME);
 

@@ -5,8 +5,8 @@
 /// Grids written:
 /// - "surface" FloatGrid, level-set class: re-distanced signed distance (metres, negative inside),
 ///   background = truncation, after signed flood fill (see Surface.h).
-/// - "density" FloatGrid, fog-volume class: 0 outside, ramping to 1 one truncation inside
-///   (tools::sdfToFogVolume of "surface").
+/// - "density" FloatGrid, fog-volume class: 0 outside, ramping to 1 one truncation inside the
+///   surface, empty beyond (a shell: a scan's flood-filled inside is unbounded).
 /// - "color"   Vec3fGrid: RGB 0..1 on the observed voxels.
 /// - "label"   Int32Grid: class id per observed voxel, 0 = unlabeled (all 0 until labels exist).
 /// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_classes" (the class table as text,

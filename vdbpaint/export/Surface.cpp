@@ -5,7 +5,7 @@
 
 #include <fmt/format.h>
 #include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/FastSweeping.h>
+#include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -19,59 +19,39 @@
 
 namespace vdbpaint {
 
-namespace internal {
-
-/// Sign for an unobserved voxel next to the band: that of the mean of its observed 6-neighbours.
-float neighbourSign(const openvdb::tree::ValueAccessor<const openvdb::FloatTree>& acc, const openvdb::Coord& c)
-{
-    float sum = 0.0f;
-    float value;
-    for (const auto& n : openvdb::util::COORD_OFFSETS) {
-        if (n.x() * n.x() + n.y() * n.y() + n.z() * n.z() != 1) continue;
-        if (acc.probeValue(c + n, value)) sum += value;
-    }
-    return sum < 0.0f ? -1.0f : 1.0f;
-}
-
-} // namespace internal
-
 openvdb::FloatGrid::Ptr redistancedSurface(const Scene& scene)
 {
     const float trunc = static_cast<float>(scene.truncation());
-    if (scene.sdf->activeVoxelCount() == 0) {
-        auto empty = openvdb::FloatGrid::create(trunc);
-        empty->setTransform(scene.transform()->copy());
-        empty->setGridClass(openvdb::GRID_LEVEL_SET);
-        empty->setName("surface");
-        return empty;
-    }
-    openvdb::FloatGrid::Ptr work = scene.sdf->deepCopy();
-
-    // The one-voxel shell around the observed voxels, signed like its observed neighbours, so the
-    // fast-sweeping stencil sees no false interface at the back of the band.
-    openvdb::MaskTree shell(scene.sdf->tree(), false, openvdb::TopologyCopy());
-    openvdb::tools::dilateActiveValues(shell, 1, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
-    shell.topologyDifference(scene.sdf->tree());
-    work->tree().topologyUnion(shell);  // allocates the shell's leaves; shell voxels become active
-    {
-        openvdb::tree::LeafManager<openvdb::MaskTree> shellLeaves(shell);
-        shellLeaves.foreach([&](const openvdb::MaskTree::LeafNodeType& leaf, size_t) {
-            openvdb::tree::ValueAccessor<const openvdb::FloatTree> observed(scene.sdf->tree());
-            openvdb::tree::ValueAccessor<openvdb::FloatTree> out(work->tree());
-            for (auto it = leaf.cbeginValueOn(); it; ++it) {
-                const openvdb::Coord c = it.getCoord();
-                out.setValueOff(c, internal::neighbourSign(observed, c) * trunc);
+    const float bandVoxels = trunc / static_cast<float>(scene.voxelSize());
+    const TriangleMesh mesh = extractTriangleMesh(scene, false);
+    openvdb::FloatGrid::Ptr surface;
+    if (mesh.triangles.empty()) {
+        surface = openvdb::FloatGrid::create(trunc);
+    } else {
+        // Exact Euclidean distance to the fused zero crossing (meshToVolume wants index space)...
+        const openvdb::math::Transform::Ptr indexXform = scene.transform()->copy();
+        std::vector<openvdb::Vec3s> indexPoints(mesh.points.size());
+        for (size_t i = 0; i < mesh.points.size(); ++i)
+            indexPoints[i] = openvdb::Vec3s(indexXform->worldToIndex(openvdb::Vec3d(mesh.points[i])));
+        const openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> indexMesh(indexPoints, mesh.triangles);
+        surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(indexMesh, *indexXform, bandVoxels, bandVoxels,
+                                                                   openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+        // ...signed like the fused distance. Voxels the cameras never saw have no sign: they are
+        // made inactive and take their sign from the signed flood fill below.
+        openvdb::tree::LeafManager<openvdb::FloatTree> leaves(surface->tree());
+        leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+            openvdb::tree::ValueAccessor<const openvdb::FloatTree> fused(scene.sdf->tree());
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                float value;
+                if (!fused.probeValue(it.getCoord(), value)) {
+                    it.setValueOff();
+                    continue;
+                }
+                const float d = std::min(*it, trunc);
+                it.setValue(value < 0.0f ? -d : d);
             }
         });
     }
-
-    openvdb::FloatGrid::Ptr surface = openvdb::tools::sdfToSdf(*work, 0.0f, 1);
-    if (!surface) throw InputError("re-distancing failed (no surface in the volume)");
-    // Clamp to the band and restore a finite background for DCC tools.
-    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(surface->tree());
-    leaves.foreach([trunc](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
-        for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(openvdb::math::Clamp(*it, -trunc, trunc));
-    });
     openvdb::tools::changeLevelSetBackground(surface->tree(), trunc);
     openvdb::tools::signedFloodFill(surface->tree());
     surface->setTransform(scene.transform()->copy());
@@ -90,7 +70,7 @@ openvdb::BoolGrid::Ptr meshableCells(const Scene& scene)
     return mask;
 }
 
-TriangleMesh extractTriangleMesh(const Scene& scene)
+TriangleMesh extractTriangleMesh(const Scene& scene, bool withColor)
 {
     TriangleMesh mesh;
     if (scene.sdf->activeVoxelCount() == 0) return mesh;
@@ -115,6 +95,7 @@ TriangleMesh extractTriangleMesh(const Scene& scene)
         }
     }
 
+    if (!withColor) return mesh;
     mesh.colors.resize(mesh.points.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
         openvdb::tools::GridSampler<openvdb::Vec3fGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(

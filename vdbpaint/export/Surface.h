@@ -6,10 +6,12 @@
 /// distance to an oblique surface by 1/cos of the viewing angle, and it is only defined where a
 /// camera looked: behind the band lie unobserved voxels holding the (positive) background, so a
 /// naive zero-crossing search finds a false surface at the back of every band.
-/// - redistancedSurface() first gives the unobserved voxels next to the band the sign of their
-///   observed neighbours (so the only sign changes left are the real surface), then re-solves the
-///   Eikonal equation on the observed voxels with OpenVDB's fast sweeping (tools::sdfToSdf), so
-///   |grad| is close to 1, as Houdini's and Blender's SDF tools expect.
+/// - redistancedSurface() takes the exact Euclidean distance to that mesh
+///   (tools::meshToVolume, unsigned, one truncation either side) and gives it the sign of the
+///   fused distance; voxels never observed are signed by tools::signedFloodFill. The result has
+///   |grad| close to 1, as Houdini's and Blender's SDF tools expect, and only the real surface as
+///   its zero crossing. (OpenVDB's fast sweeping, tried first, moved the noisy zero crossing:
+///   median error at measured points 5.2 mm against 4.3 mm for the fused TSDF.)
 /// - extractTriangleMesh() runs tools::VolumeToMesh (adaptivity 0) restricted to cells whose
 ///   corners were all observed, and triangulates its quads, wound counter-clockwise seen from
 ///   outside (the side the camera saw), with per-vertex colour (and label when the scene has one).
@@ -37,8 +39,8 @@ struct TriangleMesh {
     std::vector<int32_t> labels;                       ///< per vertex class id, empty if no labels
 };
 
-/// Extracts the zero crossing of the fused signed distance.
-TriangleMesh extractTriangleMesh(const Scene& scene);
+/// Extracts the zero crossing of the fused signed distance (per-vertex colour when @a withColor).
+TriangleMesh extractTriangleMesh(const Scene& scene, bool withColor = true);
 
 /// Writes a binary little-endian PLY (vertex x y z float, red green blue uchar, label int and
 /// scalar_label float when labelled; face list uchar int vertex_indices) through a temporary file

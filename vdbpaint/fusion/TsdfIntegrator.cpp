@@ -138,6 +138,9 @@ struct LeafSet {
     ColorLeafT* color;
 };
 
+/// Weight of an observation one truncation behind the surface (the ramp's floor, > 0 so that a
+/// voxel's first observation always counts).
+constexpr float kMinBehindWeight = 0.05f;
 using Column = Eigen::Array<float, kLeafDim, 1>;
 using ColumnI = Eigen::Array<int, kLeafDim, 1>;
 const Column kColumnIndex = Column::LinSpaced(kLeafDim, 0.0f, float(kLeafDim - 1));
@@ -229,13 +232,16 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const DepthTil
             for (unsigned m = valid; m; m &= m - 1) {
                 const int z = __builtin_ctz(m);
                 const int i = offset0 | z;
+                // Curless & Levoy: full weight in front of the measured surface, ramping down
+                // behind it, where the measurement says least about the voxel.
+                const float wn = sd[z] >= 0.0f ? 1.0f : std::max(kMinBehindWeight, 1.0f + sd[z] / truncation);
                 const float w0 = weight[i];
-                const float inv1 = 1.0f / (w0 + 1.0f);
-                sdf[i] = (sdf[i] * w0 + std::min(sd[z], truncation)) * inv1;
-                weight[i] = std::min(w0 + 1.0f, maxWeight);
+                const float inv1 = 1.0f / (w0 + wn);
+                sdf[i] = (sdf[i] * w0 + wn * std::min(sd[z], truncation)) * inv1;
+                weight[i] = std::min(w0 + wn, maxWeight);
                 if constexpr (kColor) {
                     const uint8_t* c = colorData + 3 * pixel[z];
-                    const float keep = w0 * inv1, add = inv1 * (1.0f / 255.0f);
+                    const float keep = w0 * inv1, add = wn * inv1 * (1.0f / 255.0f);
                     openvdb::Vec3f& out = rgb[i];
                     out[0] = out[0] * keep + float(c[0]) * add;
                     out[1] = out[1] * keep + float(c[1]) * add;
