@@ -77,8 +77,8 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
             const auto t0 = std::chrono::steady_clock::now();
             const IntegrationStats stats = integrator.integrate(frame);
             ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-            spdlog::debug("{}: {} leaves ({} new), {} voxels updated, {:.2f} ms", frame.name, stats.leaves, stats.newLeaves,
-                          stats.voxelsUpdated, ms);
+            spdlog::debug("{}: {} leaves ({} new, {} bricks), {} voxels updated, {:.2f} ms", frame.name, stats.leaves,
+                          stats.newLeaves, stats.bricks, stats.voxelsUpdated, ms);
             report.integrationMs.push_back(ms);
             ++report.fused;
         } catch (const FrameError& e) {

@@ -9,6 +9,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <bitset>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -21,17 +22,27 @@ using LeafT = openvdb::FloatTree::LeafNodeType;
 using ColorLeafT = openvdb::Vec3fTree::LeafNodeType;
 constexpr int kLeafDim = static_cast<int>(LeafT::DIM);
 
-/// Packs a leaf origin into one 64-bit key so origins sort and de-duplicate cheaply.
-inline uint64_t packLeaf(const openvdb::Coord& c)
+constexpr int kBrickDim = kLeafDim / 2; ///< a leaf is 2x2x2 bricks of 4^3 voxels
+
+/// Packs the leaf containing a voxel (20 bits an axis) and the voxel's brick in that leaf (3 bits)
+/// into one 64-bit key, so band samples sort, de-duplicate and group by leaf cheaply.
+inline uint64_t packBrick(int x, int y, int z)
 {
-    const auto f = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>((v >> 3) + (1 << 20))) & 0x1FFFFF; };
-    return (f(c.x()) << 42) | (f(c.y()) << 21) | f(c.z());
+    const auto f = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>((v >> 3) + (1 << 19))) & 0xFFFFF; };
+    const uint64_t brick = static_cast<uint64_t>((((x >> 2) & 1) << 2) | (((y >> 2) & 1) << 1) | ((z >> 2) & 1));
+    return (f(x) << 43) | (f(y) << 23) | (f(z) << 3) | brick;
 }
-inline openvdb::Coord unpackLeaf(uint64_t k)
+inline openvdb::Coord leafOfKey(uint64_t k)
 {
-    const auto g = [](uint64_t v) { return (static_cast<int>(v & 0x1FFFFF) - (1 << 20)) * 8; };
-    return openvdb::Coord(g(k >> 42), g(k >> 21), g(k));
+    const auto g = [](uint64_t v) { return (static_cast<int>(v & 0xFFFFF) - (1 << 19)) * 8; };
+    return openvdb::Coord(g(k >> 43), g(k >> 23), g(k >> 3));
 }
+
+/// A leaf the band passes through, and which of its 8 bricks (bit = 4 bx + 2 by + bz) it touches.
+struct BandLeaf {
+    openvdb::Coord origin;
+    uint8_t bricks;
+};
 
 /// The camera as the inner loops need it: world-to-camera rotation/translation in float.
 struct ProjectionT {
@@ -41,8 +52,10 @@ struct ProjectionT {
     int width, height;
 };
 
-/// Collects the origins of the leaves that the truncation band of @a frame passes through.
-std::vector<openvdb::Coord> bandLeaves(const RgbdFrame& frame, const FusionParams& p, double voxelSize,
+inline uint64_t leafKeyOf(const BandLeaf& leaf) { return packBrick(leaf.origin.x(), leaf.origin.y(), leaf.origin.z()); }
+
+/// Collects the leaves (and bricks of leaves) that the truncation band of @a frame passes through.
+std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, double voxelSize,
                                        double truncation)
 {
     const cv::Mat& depth = frame.depth;
@@ -68,13 +81,12 @@ std::vector<openvdb::Coord> bandLeaves(const RgbdFrame& frame, const FusionParam
                 const double z = d[u];
                 if (!(z >= p.minDepth && z <= p.maxDepth)) continue;
                 const Eigen::Vector3d ray = r * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0) * inv;
-                for (const double zz : {z - truncation, z, z + truncation}) {
-                    const Eigen::Vector3d w = ray * zz + t;
-                    const openvdb::Coord c(static_cast<int>(std::floor(w.x() + 0.5)) & ~(kLeafDim - 1),
-                                           static_cast<int>(std::floor(w.y() + 0.5)) & ~(kLeafDim - 1),
-                                           static_cast<int>(std::floor(w.z() + 0.5)) & ~(kLeafDim - 1));
-                    const uint64_t key = packLeaf(c);
-                    uint64_t& slot = recent[(key ^ (key >> 21) ^ (key >> 42)) % kCache];
+                // Five samples half a truncation (one brick at the default 4 voxels) apart.
+                for (const double f : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+                    const Eigen::Vector3d w = ray * (z + f * truncation) + t;
+                    const uint64_t key = packBrick(static_cast<int>(std::floor(w.x() + 0.5)), static_cast<int>(std::floor(w.y() + 0.5)),
+                                                   static_cast<int>(std::floor(w.z() + 0.5)));
+                    uint64_t& slot = recent[(key ^ (key >> 23) ^ (key >> 43)) % kCache];
                     if (slot == key) continue;
                     slot = key;
                     keys.push_back(key);
@@ -86,53 +98,16 @@ std::vector<openvdb::Coord> bandLeaves(const RgbdFrame& frame, const FusionParam
     for (auto& keys : local) all.insert(all.end(), keys.begin(), keys.end());
     std::sort(all.begin(), all.end());
     all.erase(std::unique(all.begin(), all.end()), all.end());
-    std::vector<openvdb::Coord> origins(all.size());
-    std::transform(all.begin(), all.end(), origins.begin(), unpackLeaf);
-    return origins;
+    std::vector<BandLeaf> leaves;
+    for (const uint64_t key : all) {
+        if (leaves.empty() || (key >> 3) != (leafKeyOf(leaves.back()) >> 3)) leaves.push_back({leafOfKey(key), 0});
+        leaves.back().bricks = static_cast<uint8_t>(leaves.back().bricks | (1u << (key & 7)));
+    }
+    return leaves;
 }
 
-/// Min and max valid depth over 8x8-pixel tiles: bounds the depth a leaf's footprint can see, so
-/// voxels that cannot be within the band are rejected on their z alone, before any projection.
-struct DepthTiles {
-    static constexpr int kTile = 8;
-    int cols = 0, rows = 0;
-    std::vector<float> lo, hi; // lo > hi for a tile without valid depth
-
-    DepthTiles(const cv::Mat& depth, float minDepth, float maxDepth)
-        : cols((depth.cols + kTile - 1) / kTile), rows((depth.rows + kTile - 1) / kTile),
-          lo(size_t(cols) * rows, std::numeric_limits<float>::max()), hi(size_t(cols) * rows, -std::numeric_limits<float>::max())
-    {
-        tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& r) {
-            for (int ty = r.begin(); ty < r.end(); ++ty)
-                for (int v = ty * kTile; v < std::min(depth.rows, (ty + 1) * kTile); ++v) {
-                    const float* d = depth.ptr<float>(v);
-                    for (int u = 0; u < depth.cols; ++u) {
-                        if (!(d[u] >= minDepth && d[u] <= maxDepth)) continue;
-                        const size_t t = size_t(ty) * cols + u / kTile;
-                        lo[t] = std::min(lo[t], d[u]);
-                        hi[t] = std::max(hi[t], d[u]);
-                    }
-                }
-        });
-    }
-
-    /// Depth range over the pixel rectangle [u0, u1] x [v0, v1] (clamped); false if no valid depth.
-    bool range(int u0, int u1, int v0, int v1, float& outLo, float& outHi) const
-    {
-        const int tx0 = std::max(0, u0 / kTile), tx1 = std::min(cols - 1, u1 / kTile);
-        const int ty0 = std::max(0, v0 / kTile), ty1 = std::min(rows - 1, v1 / kTile);
-        outLo = std::numeric_limits<float>::max();
-        outHi = -std::numeric_limits<float>::max();
-        for (int ty = ty0; ty <= ty1; ++ty)
-            for (int tx = tx0; tx <= tx1; ++tx) {
-                outLo = std::min(outLo, lo[size_t(ty) * cols + tx]);
-                outHi = std::max(outHi, hi[size_t(ty) * cols + tx]);
-            }
-        return outLo <= outHi;
-    }
-};
-
 struct LeafSet {
+    uint8_t bricks;
     LeafT* sdf;
     LeafT* weight;
     ColorLeafT* color;
@@ -141,14 +116,14 @@ struct LeafSet {
 /// Weight of an observation one truncation behind the surface (the ramp's floor, > 0 so that a
 /// voxel's first observation always counts).
 constexpr float kMinBehindWeight = 0.05f;
-using Column = Eigen::Array<float, kLeafDim, 1>;
-using ColumnI = Eigen::Array<int, kLeafDim, 1>;
-const Column kColumnIndex = Column::LinSpaced(kLeafDim, 0.0f, float(kLeafDim - 1));
+using Column = Eigen::Array<float, kBrickDim, 1>;
+using ColumnI = Eigen::Array<int, kBrickDim, 1>;
+const Column kColumnIndex = Column::LinSpaced(kBrickDim, 0.0f, float(kBrickDim - 1));
 
 /// Updates every voxel of one leaf from the frame. Returns the number of voxels updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
 template <bool kColor>
-size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const DepthTiles& tiles, const float* depthData,
+size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* depthData,
                      const uint8_t* colorData, float minDepth, float maxDepth, float maxWeight, float voxelSize,
                      float truncation, float farthestFront)
 {
@@ -166,60 +141,38 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const DepthTil
     openvdb::Vec3f* const rgb = kColor ? leaf.color->buffer().data() : nullptr;
     const int w = cam.width;
     const float maxU = float(cam.width) - 0.5f, maxV = float(cam.height) - 0.5f;
-    // The depth range the leaf's footprint sees bounds the z of the voxels that can be updated.
-    float nearZ = minDepth - truncation, farZ = std::numeric_limits<float>::max();
-    {
-        float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
-        bool allInFront = true;
-        for (int c = 0; c < 8; ++c) {
-            const Eigen::Vector3f q = base + step * Eigen::Vector3f(float(c & 1), float((c >> 1) & 1), float(c >> 2)) * float(kLeafDim - 1);
-            if (q.z() < 1e-3f) {
-                allInFront = false;
-                break;
-            }
-            u0 = std::min(u0, q.x() / q.z());
-            u1 = std::max(u1, q.x() / q.z());
-            v0 = std::min(v0, q.y() / q.z());
-            v1 = std::max(v1, q.y() / q.z());
-        }
-        if (allInFront) {
-            if (u1 < -0.5f || v1 < -0.5f || u0 > maxU || v0 > maxV) return 0;
-            float lo, hi;
-            if (!tiles.range(int(std::max(u0, 0.0f)), int(std::min(u1, maxU)) + 1, int(std::max(v0, 0.0f)),
-                             int(std::min(v1, maxV)) + 1, lo, hi))
-                return 0;
-            farZ = hi + truncation;
-            if (farthestFront < std::numeric_limits<float>::max()) nearZ = std::max(nearZ, lo - farthestFront);
-        }
-    }
+    const float nearZ = minDepth - truncation, farZ = maxDepth + truncation;
     LeafT::NodeMaskType touched;
 
     // Each z column of 8 voxels runs branch-free through projection, depth gather and the band
     // test (the band test's outcome is data-dependent: branching on it mispredicts); only the
     // voxels that pass are then updated.
     size_t updated = 0;
-    alignas(32) float Zs[kLeafDim], sd[kLeafDim];
-    alignas(32) int pixel[kLeafDim];
+    alignas(16) float Zs[kBrickDim], sd[kBrickDim];
+    alignas(16) int pixel[kBrickDim];
     const int lastPixel = w * cam.height - 1;
-    for (int x = 0; x < kLeafDim; ++x) {
-        for (int y = 0; y < kLeafDim; ++y) {
-            const Eigen::Vector3f q = base + step.col(0) * float(x) + step.col(1) * float(y);
-            const int offset0 = (x << 6) | (y << 3);
-            // Eigen packets: the projection of all 8 voxels of the column at once.
+    for (int brick = 0; brick < 8; ++brick) {
+      if (!(leaf.bricks & (1u << brick))) continue;
+      const int bx = (brick >> 2) * kBrickDim, by = ((brick >> 1) & 1) * kBrickDim, bz = (brick & 1) * kBrickDim;
+      for (int x = bx; x < bx + kBrickDim; ++x) {
+        for (int y = by; y < by + kBrickDim; ++y) {
+            const Eigen::Vector3f q = base + step.col(0) * float(x) + step.col(1) * float(y) + step.col(2) * float(bz);
+            const int offset0 = (x << 6) | (y << 3) | bz;
+            // Eigen packets: the projection of the 4 voxels of the brick column at once.
             const Column A = q.x() + dzA * kColumnIndex, B = q.y() + dzB * kColumnIndex, Z = q.z() + dzZ * kColumnIndex;
             const Column invZ = Z.max(1e-3f).inverse();
             const Column uf = A * invZ, vf = B * invZ;
             const auto in = (Z >= nearZ) && (Z <= farZ) && (uf >= -0.5f) && (vf >= -0.5f) && (uf < maxU) && (vf < maxV);
             const ColumnI p = ((vf + 0.5f).cast<int>() * w + (uf + 0.5f).cast<int>()).max(0).min(lastPixel);
             unsigned inside = 0;
-            for (int z = 0; z < kLeafDim; ++z) {
+            for (int z = 0; z < kBrickDim; ++z) {
                 pixel[z] = p[z];
                 Zs[z] = Z[z];
                 inside |= unsigned(in[z]) << z;
             }
             if (!inside) continue;
             unsigned valid = 0;
-            for (int z = 0; z < kLeafDim; ++z) {
+            for (int z = 0; z < kBrickDim; ++z) {
                 const float d = depthData[pixel[z]];
                 const float dist = d - Zs[z];
                 sd[z] = dist;
@@ -227,9 +180,8 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const DepthTil
             }
             valid &= inside;
             if (!valid) continue;
-            touched.getWord<uint8_t>(offset0 >> 3) |= static_cast<uint8_t>(valid);
-            updated += static_cast<size_t>(__builtin_popcount(valid));
-            for (unsigned m = valid; m; m &= m - 1) {
+            touched.getWord<uint8_t>(offset0 >> 3) |= static_cast<uint8_t>(valid << bz);
+            for (unsigned m = valid; m; m &= m - 1, ++updated) {
                 const int z = __builtin_ctz(m);
                 const int i = offset0 | z;
                 // Curless & Levoy: full weight in front of the measured surface, ramping down
@@ -249,12 +201,37 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const DepthTil
                 }
             }
         }
+      }
     }
     // Activity is set once per leaf rather than bit by bit in the loop.
     leaf.sdf->setValueMask(leaf.sdf->getValueMask() | touched);
     leaf.weight->setValueMask(leaf.weight->getValueMask() | touched);
     if constexpr (kColor) leaf.color->setValueMask(leaf.color->getValueMask() | touched);
     return updated;
+}
+
+/// Asks for the touched bricks of a leaf's buffers while the previous leaf is integrated: the
+/// update loop is bound by the latency of these (cold) cache lines, not by arithmetic.
+inline void prefetchLeaf(const LeafSet& leaf)
+{
+    const char* sdf = reinterpret_cast<const char*>(leaf.sdf->buffer().data());
+    const char* weight = reinterpret_cast<const char*>(leaf.weight->buffer().data());
+    const char* rgb = leaf.color ? reinterpret_cast<const char*>(leaf.color->buffer().data()) : nullptr;
+    for (int brick = 0; brick < 8; ++brick) {
+        if (!(leaf.bricks & (1u << brick))) continue;
+        const int bx = (brick >> 2) * kBrickDim, by = ((brick >> 1) & 1) * kBrickDim, bz = (brick & 1) * kBrickDim;
+        for (int x = bx; x < bx + kBrickDim; ++x)
+            for (int y = by; y < by + kBrickDim; y += 2) {
+                const int i = (x << 6) | (y << 3) | bz;
+                __builtin_prefetch(sdf + 4 * i, 1);
+                __builtin_prefetch(weight + 4 * i, 1);
+                if (rgb) {
+                    __builtin_prefetch(rgb + 12 * i, 1);
+                    __builtin_prefetch(rgb + 12 * i + 64, 1);
+                    __builtin_prefetch(rgb + 12 * (i + 8), 1);
+                }
+            }
+    }
 }
 
 /// Orders leaves by where their centres project, in 32-pixel tiles, so that consecutive leaves
@@ -303,26 +280,29 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     IntegrationStats stats;
 
     // Pass 1: allocate the band's leaves in all three trees (serial: it changes the trees).
-    const std::vector<openvdb::Coord> origins = bandLeaves(frame, mParams, voxel, trunc);
-    std::vector<LeafSet> leaves(origins.size());
+    const std::vector<BandLeaf> band = bandLeaves(frame, mParams, voxel, trunc);
+    std::vector<LeafSet> leaves(band.size());
     {
         openvdb::FloatTree& sdfTree = mScene.sdf->tree();
         openvdb::FloatTree& weightTree = mScene.weight->tree();
         openvdb::Vec3fTree& colorTree = mScene.color->tree();
         openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree), weightAcc(weightTree);
         openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(colorTree);
-        for (size_t i = 0; i < origins.size(); ++i) {
-            LeafT* s = sdfAcc.probeLeaf(origins[i]);
+        for (size_t i = 0; i < band.size(); ++i) {
+            const openvdb::Coord& origin = band[i].origin;
+            LeafT* s = sdfAcc.probeLeaf(origin);
             if (!s) {
-                s = sdfAcc.touchLeaf(origins[i]);
+                s = sdfAcc.touchLeaf(origin);
                 ++stats.newLeaves;
             }
+            leaves[i].bricks = band[i].bricks;
             leaves[i].sdf = s;
-            leaves[i].weight = weightAcc.touchLeaf(origins[i]);
-            leaves[i].color = mParams.integrateColor ? colorAcc.touchLeaf(origins[i]) : nullptr;
+            leaves[i].weight = weightAcc.touchLeaf(origin);
+            leaves[i].color = mParams.integrateColor ? colorAcc.touchLeaf(origin) : nullptr;
         }
     }
     stats.leaves = leaves.size();
+    for (const LeafSet& l : leaves) stats.bricks += std::bitset<8>(l.bricks).count();
 
     // Pass 2: one task per group of leaves; leaves are disjoint, so no locking.
     ProjectionT cam;
@@ -341,15 +321,16 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     const uint8_t* colorData = useColor ? color.ptr<uint8_t>() : nullptr;
     const float minDepth = static_cast<float>(mParams.minDepth), maxDepth = static_cast<float>(mParams.maxDepth);
     const float farthestFront = mParams.carveFreeSpace ? std::numeric_limits<float>::max() : static_cast<float>(trunc);
-    const DepthTiles tiles(depth, minDepth, maxDepth);
     stats.voxelsUpdated = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, leaves.size(), 16), size_t(0),
         [&](const tbb::blocked_range<size_t>& range, size_t count) {
-            for (size_t i = range.begin(); i < range.end(); ++i)
-                count += useColor ? integrateLeaf<true>(leaves[i], cam, tiles, depthData, colorData, minDepth, maxDepth,
+            for (size_t i = range.begin(); i < range.end(); ++i) {
+                if (i + 1 < range.end()) prefetchLeaf(leaves[i + 1]);
+                count += useColor ? integrateLeaf<true>(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
                                                          mParams.maxWeight, float(voxel), float(trunc), farthestFront)
-                                  : integrateLeaf<false>(leaves[i], cam, tiles, depthData, nullptr, minDepth, maxDepth,
+                                  : integrateLeaf<false>(leaves[i], cam, depthData, nullptr, minDepth, maxDepth,
                                                           mParams.maxWeight, float(voxel), float(trunc), farthestFront);
+            }
             return count;
         },
         std::plus<size_t>());

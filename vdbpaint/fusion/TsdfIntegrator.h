@@ -9,16 +9,18 @@
 /// @endcode
 ///
 /// Each frame runs in two TBB-parallel passes:
-/// 1. Allocation: depth pixels (on a grid of @c pixelStride) are back-projected at d - truncation,
-///    d and d + truncation along their rays; the 8^3 leaves those points fall in are collected,
-///    de-duplicated and allocated in the sdf, weight and colour trees (sparse: only leaves in the
-///    truncation band exist).
-/// 2. Integration: each touched leaf is processed by one task; its voxels are projected into the
-///    depth image with incremental camera coordinates, and updated with the Curless & Levoy
-///    running weighted average D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight), where the
-///    observation weight w is 1 in front of the measured surface and ramps linearly down to 0.05
-///    one truncation behind it (Curless & Levoy's ramp: behind the surface a depth sample says
-///    little). On 7-Scenes the ramp lowers the median distance error by about 10%.
+/// 1. Allocation: depth pixels (on a grid of @c pixelStride) are back-projected at five depths
+///    from d - truncation to d + truncation along their rays; the 8^3 leaves those points fall in,
+///    and which of each leaf's eight 4^3 bricks, are collected, de-duplicated and allocated in the
+///    sdf, weight and colour trees (sparse: only leaves in the truncation band exist).
+/// 2. Integration: one task per group of leaves, ordered by where they project; the touched
+///    bricks' voxels are projected into the depth image (four at a time, with incremental camera
+///    coordinates) and updated with the Curless & Levoy running weighted average
+///    D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight), where the observation weight w is 1
+///    in front of the measured surface and ramps linearly down to 0.05 one truncation behind it
+///    (Curless & Levoy's ramp: behind the surface a depth sample says little). On 7-Scenes the
+///    ramp lowers the median distance error by about 10%. The pass is bound by the memory
+///    traffic of the leaf buffers (20 bytes a voxel), so the next leaf's bricks are prefetched.
 /// The signed distance is projective: measured depth minus the voxel's depth along the optical
 /// axis. Only voxels within one truncation of the measured surface are updated (farther behind
 /// they are occluded; farther in front is free space, updated to +truncation only with
@@ -46,6 +48,7 @@ struct FusionParams {
 struct IntegrationStats {
     size_t leaves = 0;          ///< leaves visited this frame
     size_t newLeaves = 0;       ///< leaves allocated this frame
+    size_t bricks = 0;          ///< 4^3-voxel bricks of those leaves visited
     size_t voxelsUpdated = 0;   ///< voxels whose distance was updated
 };
 
