@@ -3,6 +3,7 @@
 
 #include "vdbpaint/core/Error.h"
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -21,6 +22,8 @@ int main(int argc, char** argv)
     vdbpaint::cli::addSampleCommand(app);
     vdbpaint::cli::addAccuracyCommand(app);
     app.parse_complete_callback([&] { spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info); });
+    // Messages (progress, warnings) go to stderr, so stdout carries only results.
+    spdlog::set_default_logger(spdlog::stderr_color_mt("vdbpaint"));
     spdlog::set_pattern("%^%l%$: %v");
     try {
         app.parse(argc, argv);

@@ -43,11 +43,11 @@ void writeText(const fs::path& file, const std::string& text)
 std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
 
 struct CliResult {
-    int rc = -1;
+    int rc = -1;       ///< exit status; 141 when killed by SIGPIPE after stderr passed the cap
     std::string out;   ///< all of stdout
-    std::string err;   ///< the first 64 KiB of stderr
-    size_t errBytes = 0; ///< the full size of stderr
-    std::string all() const { return out + err; }
+    std::string err;   ///< stderr, at most kStderrCap bytes
+    bool errCapped() const { return err.size() >= kStderrCap; }
+    std::string all() const { return out + err.substr(0, 2000); }
     /// The last non-empty line of stdout.
     std::string lastLine() const
     {
@@ -60,14 +60,15 @@ struct CliResult {
 };
 
 /// Runs `vdbpaint ARGS` in folder @a cwd; stdout and stderr land in files there (prefix @a tag).
-CliResult runCli(const fs::path& cwd, const std::string& args, const std::string& tag = "cli")
+/// stderr goes through `head -c 64K`, which then closes the pipe: a runaway message kills the
+/// command with SIGPIPE instead of filling the disk. @a memoryLimitKiB > 0 runs it under ulimit -v.
+CliResult runCli(const fs::path& cwd, const std::string& args, const std::string& tag = "cli", long memoryLimitKiB = 0)
 {
-    const fs::path out = cwd / (tag + ".out.txt"), err = cwd / (tag + ".err.txt"), rest = cwd / (tag + ".rest.txt"),
-                   rc = cwd / (tag + ".rc.txt");
-    // /bin/sh: stdout to a file, stderr through a pipe whose first 64 KiB are kept and the rest counted.
-    const std::string cmd = "cd " + quote(cwd) + " && { " + quote(cliPath()) + " " + args + " 2>&1 >" + quote(out) +
-                            "; echo $? >" + quote(rc) + "; } | { head -c " + std::to_string(kStderrCap) + " >" +
-                            quote(err) + "; wc -c >" + quote(rest) + "; }";
+    const fs::path out = cwd / (tag + ".out.txt"), err = cwd / (tag + ".err.txt"), rc = cwd / (tag + ".rc.txt");
+    const std::string limit = memoryLimitKiB > 0 ? "ulimit -v " + std::to_string(memoryLimitKiB) + " && " : "";
+    const std::string cmd = "cd " + quote(cwd) + " && { " + limit + quote(cliPath()) + " " + args + " 2>&1 >" +
+                            quote(out) + "; echo $? >" + quote(rc) + "; } | head -c " + std::to_string(kStderrCap) +
+                            " >" + quote(err);
     CliResult r;
     if (run(cmd) != 0) {
         ADD_FAILURE() << "shell failed: " << cmd;
@@ -76,7 +77,6 @@ CliResult runCli(const fs::path& cwd, const std::string& args, const std::string
     r.rc = std::stoi(readText(rc));
     r.out = readText(out);
     r.err = readText(err);
-    r.errBytes = r.err.size() + std::stoul(readText(rest));
     return r;
 }
 
@@ -197,6 +197,14 @@ TEST(CliPipeline, FuseInfoExportRenderOnSixRedKitchenFrames)
         EXPECT_NE(dccInfo.out.find(grid), std::string::npos) << grid << " not in:\n" << dccInfo.out;
     EXPECT_NE(dccInfo.out.find("fog volume"), std::string::npos) << dccInfo.out;
     EXPECT_EQ(dccInfo.out.find("grid 'sdf'"), std::string::npos) << "the DCC file names the surface 'surface'";
+    // The fog is a shell inside the surface, not a flood-filled interior reaching the grid's far corners.
+    const auto activeVoxelsOf = [&](const std::string& grid) -> long long {
+        std::smatch g;
+        if (!std::regex_search(dccInfo.out, g, std::regex("grid '" + grid + "': [^\n]*?, (\\d+) active voxels"))) return -1;
+        return std::stoll(g[1]);
+    };
+    EXPECT_GT(activeVoxelsOf("density"), 0) << dccInfo.out;
+    EXPECT_LE(activeVoxelsOf("density"), activeVoxelsOf("surface")) << dccInfo.out;
 
     const CliResult render = runCli(tmp.path,
                                     "render scene.vdb --pose seq/frame-000003.pose.txt -o view.png --depth d.exr "
@@ -358,6 +366,10 @@ void writeTruncatedScene(const fs::path& dir)
 
 } // namespace
 
+// Reading a truncated .vdb can make OpenVDB allocate a string of garbage length (seen: up to 4 GiB
+// of spaces in the message, 12 GiB resident), so these runs are capped at 4 GiB of address space.
+constexpr long kTruncatedMemoryLimitKiB = 4L * 1024 * 1024;
+
 TEST(CliErrors, ExportOfTruncatedVdbFailsNamesItAndWritesNothing)
 {
     VDBPAINT_REQUIRE_DATA("7scenes-redkitchen");
@@ -365,7 +377,7 @@ TEST(CliErrors, ExportOfTruncatedVdbFailsNamesItAndWritesNothing)
     writeTruncatedScene(tmp.path);
     if (HasFatalFailure()) return;
 
-    const CliResult r = runCli(tmp.path, "export truncated.vdb --vdb dcc.vdb --mesh m.ply");
+    const CliResult r = runCli(tmp.path, "export truncated.vdb --vdb dcc.vdb --mesh m.ply", "export", kTruncatedMemoryLimitKiB);
     EXPECT_NE(r.rc, 0);
     EXPECT_NE(r.rc, 2) << "a damaged input is a user error (1), not an internal error";
     EXPECT_NE(r.err.find("truncated.vdb"), std::string::npos) << r.err.substr(0, 300);
@@ -374,7 +386,9 @@ TEST(CliErrors, ExportOfTruncatedVdbFailsNamesItAndWritesNothing)
     EXPECT_TRUE(temporaries(tmp.path).empty());
 }
 
-// An error message is one readable line, whatever the damage.
+// An error message is one readable line, whatever the damage. The length OpenVDB reads past the
+// end of a truncated file is uninitialised memory, so the runaway message appears only in some
+// runs (about 1 in 2 without a memory cap, 1 in 8 under it): several tries.
 TEST(CliErrors, TruncatedVdbErrorMessageIsShort)
 {
     VDBPAINT_REQUIRE_DATA("7scenes-redkitchen");
@@ -382,11 +396,18 @@ TEST(CliErrors, TruncatedVdbErrorMessageIsShort)
     writeTruncatedScene(tmp.path);
     if (HasFatalFailure()) return;
 
-    for (const char* cmd : {"export truncated.vdb --vdb dcc.vdb", "info truncated.vdb"}) {
-        const CliResult r = runCli(tmp.path, cmd);
+    int runaway = 0;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        const char* cmd = attempt % 2 ? "export truncated.vdb --vdb dcc.vdb" : "info truncated.vdb";
+        const CliResult r = runCli(tmp.path, cmd, "try", kTruncatedMemoryLimitKiB);
         EXPECT_NE(r.rc, 0) << cmd;
-        EXPECT_LT(r.errBytes, 4096u) << cmd << ": stderr is " << r.errBytes << " bytes, starting: " << r.err.substr(0, 200);
+        if (r.err.size() >= 1024) {
+            ++runaway;
+            ADD_FAILURE() << "vdbpaint " << cmd << ": stderr is " << (r.errCapped() ? "at least " : "") << r.err.size()
+                          << " bytes (exit " << r.rc << "), starting: " << r.err.substr(0, 120);
+        }
     }
+    std::printf("[ truncated ] %d of 8 runs printed a runaway error message\n", runaway);
 }
 
 TEST(CliErrors, ReversedFrameRangeMentionsFrames)
@@ -483,8 +504,8 @@ TEST(CliSample, SampleFuseExportPipeline)
     std::printf("[ sample  ] accuracy of the 4-frame room at 2 cm: %s points, %s%% in band, median %s mm\n",
                 m[1].str().c_str(), m[2].str().c_str(), m[3].str().c_str());
     EXPECT_GT(std::stol(m[1]), 4 * 160 * 120 / 2);
-    EXPECT_GT(std::stod(m[2]), 80.0); // measured 91.0%
-    EXPECT_LT(std::stod(m[3]), 10.0); // measured 3.4 mm
+    EXPECT_GT(std::stod(m[2]), 80.0); // measured 88.7%
+    EXPECT_LT(std::stod(m[3]), 10.0); // measured 4.05 mm
 }
 
 // -------------------------------------------------------------------------------------------- determinism

@@ -113,9 +113,23 @@ TEST(SevenScenesFusion, RedKitchen200FramesAccuracy)
     ASSERT_GT(redistSamples, 10000u);
     EXPECT_GE(redistGrad, 0.9);
     EXPECT_LE(redistGrad, 1.1);
-    EXPECT_GT(rawGrad, 1.1) << "projective distances overestimate the Euclidean distance";
+    // The fused raw TSDF is not a distance field either way. Measured: 0.72, i.e. below 1, not
+    // above: averaging 200 views that disagree (depth noise, pose error) inside the +-truncation
+    // window flattens the ramp (10 frames: 1.09). The 1/cos overestimate of projective distances
+    // shows in a single view, checked below.
+    EXPECT_TRUE(rawGrad < 0.9 || rawGrad > 1.1) << "raw TSDF median |grad| " << rawGrad << " looks like a distance field";
+
+    Scene single(0.006, 0.024);
+    TsdfIntegrator singleIntegrator(single, FusionParams{});
+    singleIntegrator.integrate(sequence->read(0));
+    size_t singleSamples = 0;
+    const double singleGrad = medianGradientNearSurface(*single.sdf, &singleSamples);
+    std::printf("[ 7scenes ] median |grad| of the raw TSDF of frame 0 alone: %.3f (%zu voxels)\n", singleGrad,
+                singleSamples);
+    ASSERT_GT(singleSamples, 10000u);
+    EXPECT_GT(singleGrad, 1.1) << "projective distances overestimate the Euclidean distance (measured 1.52)";
 
     const double total = secondsSince(start);
     std::printf("[ 7scenes ] total %.1f s\n", total);
-    EXPECT_LT(total, 120.0) << "keep this test well under a minute on 2 cores";
+    EXPECT_LT(total, 90.0) << "keep this test under about a minute on 2 cores (measured 16 s)";
 }

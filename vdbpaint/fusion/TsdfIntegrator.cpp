@@ -63,34 +63,47 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
     const Eigen::Matrix3d r = frame.cameraToWorld.linear();
     const double inv = 1.0 / voxelSize;
     const Eigen::Vector3d t = frame.cameraToWorld.translation() * inv;
-    const int stride = p.pixelStride;
-    const int rows = (depth.rows + stride - 1) / stride;
+    // Samples must be closer than a brick (4 voxels), across and along the rays, or a brick the
+    // band passes through may be missed: blocks of pixelStride^2 pixels are sampled once when
+    // their footprint is small enough, more densely when it is not (far away, low resolution).
+    const int block = p.pixelStride;
+    const double reach = 0.75 * kBrickDim * voxelSize * k.fx; // pixels x metres
+    const int alongRay = static_cast<int>(std::ceil(2.0 * truncation / (0.5 * kBrickDim * voxelSize))) + 1;
+    const int blockRows = (depth.rows + block - 1) / block;
 
     tbb::enumerable_thread_specific<std::vector<uint64_t>> local;
-    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& range) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 4), [&](const tbb::blocked_range<int>& range) {
         std::vector<uint64_t>& keys = local.local();
         // A small direct-mapped cache of recent keys: neighbouring pixels mostly hit the same few
-        // leaves, so this removes nearly all duplicates before the global sort.
+        // bricks, so this removes nearly all duplicates before the global sort.
         constexpr size_t kCache = 512;
         uint64_t recent[kCache];
         std::fill(recent, recent + kCache, ~uint64_t(0));
-        for (int row = range.begin(); row < range.end(); ++row) {
-            const int v = row * stride;
-            const float* d = depth.ptr<float>(v);
-            for (int u = 0; u < depth.cols; u += stride) {
-                const double z = d[u];
-                if (!(z >= p.minDepth && z <= p.maxDepth)) continue;
-                const Eigen::Vector3d ray = r * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0) * inv;
-                // Five samples half a truncation (one brick at the default 4 voxels) apart.
-                for (const double f : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
-                    const Eigen::Vector3d w = ray * (z + f * truncation) + t;
-                    const uint64_t key = packBrick(static_cast<int>(std::floor(w.x() + 0.5)), static_cast<int>(std::floor(w.y() + 0.5)),
-                                                   static_cast<int>(std::floor(w.z() + 0.5)));
-                    uint64_t& slot = recent[(key ^ (key >> 23) ^ (key >> 43)) % kCache];
-                    if (slot == key) continue;
-                    slot = key;
-                    keys.push_back(key);
-                }
+        const auto sample = [&](int u, int v) {
+            const double z = depth.ptr<float>(v)[u];
+            if (!(z >= p.minDepth && z <= p.maxDepth)) return;
+            const Eigen::Vector3d ray = r * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0) * inv;
+            for (int s = 0; s < alongRay; ++s) {
+                const double zz = z - truncation + 2.0 * truncation * s / (alongRay - 1);
+                const Eigen::Vector3d w = ray * zz + t;
+                const uint64_t key = packBrick(static_cast<int>(std::floor(w.x() + 0.5)), static_cast<int>(std::floor(w.y() + 0.5)),
+                                               static_cast<int>(std::floor(w.z() + 0.5)));
+                uint64_t& slot = recent[(key ^ (key >> 23) ^ (key >> 43)) % kCache];
+                if (slot == key) continue;
+                slot = key;
+                keys.push_back(key);
+            }
+        };
+        for (int by = range.begin(); by < range.end(); ++by) {
+            const int v0 = by * block, v1 = std::min(depth.rows, v0 + block);
+            for (int u0 = 0; u0 < depth.cols; u0 += block) {
+                const int u1 = std::min(depth.cols, u0 + block);
+                const float zBlock = depth.ptr<float>(v0)[u0];
+                const int step = zBlock > 0 ? std::clamp(static_cast<int>(reach / zBlock), 1, block) : 1;
+                if (step == block) sample(u0, v0);
+                else
+                    for (int v = v0; v < v1; v += step)
+                        for (int u = u0; u < u1; u += step) sample(u, v);
             }
         }
     });

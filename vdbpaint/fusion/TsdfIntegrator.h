@@ -9,8 +9,9 @@
 /// @endcode
 ///
 /// Each frame runs in two TBB-parallel passes:
-/// 1. Allocation: depth pixels (on a grid of @c pixelStride) are back-projected at five depths
-///    from d - truncation to d + truncation along their rays; the 8^3 leaves those points fall in,
+/// 1. Allocation: depth pixels (one per @c pixelStride block, more where the block's footprint
+///    exceeds a brick) are back-projected at depths from d - truncation to d + truncation, half a
+///    brick apart, along their rays; the 8^3 leaves those points fall in,
 ///    and which of each leaf's eight 4^3 bricks, are collected, de-duplicated and allocated in the
 ///    sdf, weight and colour trees (sparse: only leaves in the truncation band exist).
 /// 2. Integration: one task per group of leaves, ordered by where they project; the touched
@@ -38,7 +39,7 @@ struct FusionParams {
     double maxDepth = 4.0;        ///< metres; farther depth samples are ignored
     float maxWeight = 128.0f;     ///< cap of the accumulated weight, so the model keeps adapting
     bool integrateColor = true;   ///< fuse colour (when the frame has colour)
-    int pixelStride = 4;          ///< allocation samples every Nth pixel in x and y (>= 1)
+    int pixelStride = 4;          ///< allocation samples NxN pixel blocks once where their footprint allows (>= 1)
     /// Also update voxels of allocated leaves that lie more than one truncation in front of the
     /// measured surface (free space), erasing stale surfaces there. Off by default, as in
     /// vdbfusion: only the band |d - z| <= truncation is updated, which halves the memory traffic.

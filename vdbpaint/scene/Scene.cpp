@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <openvdb/tools/ValueTransformer.h>
 
+#include <openvdb/io/Stream.h>
+
 #include <fstream>
 #include <mutex>
 
@@ -81,14 +83,18 @@ openvdb::GridPtrVecPtr readVdb(const std::filesystem::path& file, openvdb::MetaM
             throw InputError(fmt::format("{}: not an OpenVDB file", file.string()));
     }
     try {
-        openvdb::io::File in(file.string());
-        in.open();
-        openvdb::GridPtrVecPtr grids = in.getGrids();
-        if (meta) *meta = in.getMetadata();
-        in.close();
+        // A stream that throws at end of file: OpenVDB does not check its reads, so a truncated
+        // file would otherwise hand it garbage lengths (a multi-gigabyte string, seen in tests).
+        std::ifstream in(file, std::ios::binary);
+        in.exceptions(std::ios::failbit | std::ios::badbit | std::ios::eofbit);
+        openvdb::io::Stream stream(in, /*delayLoad=*/false);
+        openvdb::GridPtrVecPtr grids = stream.getGrids();
+        if (meta) *meta = stream.getMetadata();
         return grids;
     } catch (const std::exception& e) {
-        throw InputError(fmt::format("{}: damaged or unreadable VDB file: {}", file.string(), e.what()));
+        std::string why = e.what();
+        if (why.size() > 200) why = why.substr(0, 200) + "...";
+        throw InputError(fmt::format("{}: damaged or unreadable VDB file ({})", file.string(), why));
     }
 }
 
