@@ -32,7 +32,12 @@ install_missing_packages() {
 }
 
 build_release() {
-  cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
-  cmake --build "$BUILD_DIR" -j "$JOBS" 2>&1 | grep -E "error|warning|Error" || true
-  test -x "$BUILD_DIR/bin/vdbpaint" || { echo "build failed" >&2; exit 1; }
+  local log="$BUILD_DIR.log"
+  mkdir -p "$BUILD_DIR"
+  if ! { cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" && cmake --build "$BUILD_DIR" -j "$JOBS"; } >"$log" 2>&1; then
+    grep -E "error|Error" "$log" | head -40 >&2
+    echo "build failed; full log: $log" >&2
+    exit 1
+  fi
+  grep -E "warning:" "$log" | head -20 || true
 }

@@ -9,5 +9,7 @@ set +e
 ctest --output-on-failure -j "$JOBS" > ctest.log 2>&1
 rc=$?
 set -e
-grep -E "^[0-9]+% tests passed|tests failed|FAILED|Failed|\*\*\*" ctest.log | tail -40
+# Failed tests (with their output above them in ctest.log), then ctest's summary line.
+grep -E "\*\*\*Failed|\(Failed\)|\*\*\*Timeout|\*\*\*Exception" ctest.log | head -40 || true
+grep -E "^[0-9]+% tests passed" ctest.log
 exit $rc
