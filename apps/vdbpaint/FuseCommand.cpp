@@ -25,6 +25,7 @@ void addFuseCommand(CLI::App& app)
         int threads = 0;
         bool strict = false;
         bool noColor = false;
+        bool carve = false;
     };
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand("fuse", "Fuse an RGB-D sequence into a TSDF volume (scene.vdb)");
@@ -38,6 +39,8 @@ void addFuseCommand(CLI::App& app)
     cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)");
     cmd->add_flag("--strict", args->strict, "Stop at the first damaged frame (exit non-zero, write nothing)");
     cmd->add_flag("--no-color", args->noColor, "Do not fuse colour");
+    cmd->add_flag("--carve", args->carve,
+                  "Also update free space more than one truncation in front of the surface (within band leaves)");
     cmd->callback([args] {
         std::unique_ptr<tbb::global_control> threads;
         if (args->threads > 0)
@@ -53,6 +56,7 @@ void addFuseCommand(CLI::App& app)
         params.maxDepth = args->maxDepth;
         params.maxWeight = args->maxWeight;
         params.integrateColor = !args->noColor;
+        params.carveFreeSpace = args->carve;
         TsdfIntegrator integrator(scene, params);
 
         ProgressBar bar("fusing");

@@ -120,3 +120,23 @@ TEST(TsdfIntegrator, DeterministicAcrossRuns)
     auto acc = b.sdf->getConstAccessor();
     for (auto it = a.sdf->cbeginValueOn(); it; ++it) ASSERT_EQ(*it, acc.getValue(it.getCoord()));
 }
+
+TEST(TsdfIntegrator, CarvingAlsoUpdatesFreeSpaceInBandLeaves)
+{
+    const RgbdFrame frame = renderFrame(testCamera(), lookAt({0, 0, 0}, {0, 0, 1}, {0, -1, 0}), planeHit({0, 0, 1}, 1.0));
+    Scene band(0.01, 0.03), carved(0.01, 0.03);
+    FusionParams params;
+    const size_t bandVoxels = TsdfIntegrator(band, params).integrate(frame).voxelsUpdated;
+    params.carveFreeSpace = true;
+    const size_t carvedVoxels = TsdfIntegrator(carved, params).integrate(frame).voxelsUpdated;
+    EXPECT_GT(carvedVoxels, bandVoxels);
+    auto bandAcc = band.sdf->getConstAccessor();
+    size_t freeSpace = 0;
+    for (auto it = carved.sdf->cbeginValueOn(); it; ++it) {
+        if (bandAcc.isValueOn(it.getCoord())) continue;
+        ++freeSpace;
+        EXPECT_FLOAT_EQ(*it, 0.03f);  // truncated to +truncation in front of the surface
+        EXPECT_LT(carved.sdf->indexToWorld(it.getCoord()).z(), 1.0 - 0.03);
+    }
+    EXPECT_EQ(freeSpace, carvedVoxels - bandVoxels);
+}

@@ -133,7 +133,7 @@ using Column = Eigen::Array<float, kBrickDim, 1>;
 using ColumnI = Eigen::Array<int, kBrickDim, 1>;
 const Column kColumnIndex = Column::LinSpaced(kBrickDim, 0.0f, float(kBrickDim - 1));
 
-/// Updates every voxel of one leaf from the frame. Returns the number of voxels updated.
+/// Updates the voxels of a leaf's touched bricks from the frame. Returns how many were updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
 template <bool kColor>
 size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* depthData,
@@ -157,7 +157,7 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* d
     const float nearZ = minDepth - truncation, farZ = maxDepth + truncation;
     LeafT::NodeMaskType touched;
 
-    // Each z column of 8 voxels runs branch-free through projection, depth gather and the band
+    // Each brick column of 4 voxels runs branch-free through projection, depth gather and the band
     // test (the band test's outcome is data-dependent: branching on it mispredicts); only the
     // voxels that pass are then updated.
     size_t updated = 0;
