@@ -6,4 +6,8 @@ target_compile_definitions(vdbpaint_tests PRIVATE
   VDBPAINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   VDBPAINT_CLI="$<TARGET_FILE:vdbpaint_cli>")
 add_dependencies(vdbpaint_tests vdbpaint_cli)
-gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+set(VDBPAINT_TEST_ENV "")
+if(VDBPAINT_SANITIZE)
+  set(VDBPAINT_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endif()
+gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "${VDBPAINT_TEST_ENV}")

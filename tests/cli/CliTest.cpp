@@ -368,7 +368,11 @@ void writeTruncatedScene(const fs::path& dir)
 
 // Reading a truncated .vdb can make OpenVDB allocate a string of garbage length (seen: up to 4 GiB
 // of spaces in the message, 12 GiB resident), so these runs are capped at 4 GiB of address space.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr long kTruncatedMemoryLimitKiB = 0; // AddressSanitizer reserves terabytes of address space
+#else
 constexpr long kTruncatedMemoryLimitKiB = 4L * 1024 * 1024;
+#endif
 
 TEST(CliErrors, ExportOfTruncatedVdbFailsNamesItAndWritesNothing)
 {

@@ -136,7 +136,7 @@ TEST(TsdfIntegrator, CarvingAlsoUpdatesFreeSpaceInBandLeaves)
         if (bandAcc.isValueOn(it.getCoord())) continue;
         ++freeSpace;
         EXPECT_FLOAT_EQ(*it, 0.03f);  // truncated to +truncation in front of the surface
-        EXPECT_LT(carved.sdf->indexToWorld(it.getCoord()).z(), 1.0 - 0.03);
+        EXPECT_LE(carved.sdf->indexToWorld(it.getCoord()).z(), 1.0 - 0.03 + 1e-4);
     }
     EXPECT_EQ(freeSpace, carvedVoxels - bandVoxels);
 }

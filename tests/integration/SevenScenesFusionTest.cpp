@@ -129,7 +129,6 @@ TEST(SevenScenesFusion, RedKitchen200FramesAccuracy)
     ASSERT_GT(singleSamples, 10000u);
     EXPECT_GT(singleGrad, 1.1) << "projective distances overestimate the Euclidean distance (measured 1.52)";
 
-    const double total = secondsSince(start);
-    std::printf("[ 7scenes ] total %.1f s\n", total);
-    EXPECT_LT(total, 90.0) << "keep this test under about a minute on 2 cores (measured 16 s)";
+    // Speed is the benchmarks' business (bench/), not asserted here; the time is only printed.
+    std::printf("[ 7scenes ] total %.1f s\n", secondsSince(start));
 }

@@ -98,8 +98,10 @@ TriangleMesh extractTriangleMesh(const Scene& scene, bool withColor)
     if (!withColor) return mesh;
     mesh.colors.resize(mesh.points.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        // GridSampler keeps a reference to its accessor: the accessor must outlive it.
+        const openvdb::Vec3fGrid::ConstAccessor colorAcc = scene.color->getConstAccessor();
         openvdb::tools::GridSampler<openvdb::Vec3fGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
-            scene.color->getConstAccessor(), scene.color->transform());
+            colorAcc, scene.color->transform());
         for (size_t i = r.begin(); i < r.end(); ++i) {
             const openvdb::Vec3f c = sampler.wsSample(openvdb::Vec3d(mesh.points[i]));
             for (int k = 0; k < 3; ++k)

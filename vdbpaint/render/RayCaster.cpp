@@ -77,8 +77,10 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
 
     tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
         internal::RayMarcher marcher(scene);
+        // GridSampler keeps a reference to its accessor: the accessor must outlive it.
+        const openvdb::Vec3fGrid::ConstAccessor colorAcc = scene.color->getConstAccessor();
         openvdb::tools::GridSampler<openvdb::Vec3fGrid::ConstAccessor, openvdb::tools::BoxSampler> colorSampler(
-            scene.color->getConstAccessor(), scene.color->transform());
+            colorAcc, scene.color->transform());
         std::unique_ptr<openvdb::Int32Grid::ConstAccessor> labelAcc;
         if (labels) labelAcc = std::make_unique<openvdb::Int32Grid::ConstAccessor>(labels->getConstAccessor());
         const double e = scene.voxelSize();
