@@ -56,20 +56,4 @@ inline auto sphereHit(const Eigen::Vector3d& c, double r)
     };
 }
 
-/// A camera at @a eye looking at @a target, y of the image pointing roughly along -up.
-inline Pose lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up = {0, 0, 1})
-{
-    const Eigen::Vector3d z = (target - eye).normalized();
-    Eigen::Vector3d x = z.cross(up);
-    if (x.norm() < 1e-6) x = z.cross(Eigen::Vector3d(0, 1, 0));
-    x.normalize();
-    const Eigen::Vector3d y = z.cross(x);
-    Pose p = Pose::Identity();
-    p.linear().col(0) = x;
-    p.linear().col(1) = y;
-    p.linear().col(2) = z;
-    p.translation() = eye;
-    return p;
-}
-
 } // namespace vdbpaint::test

@@ -54,6 +54,20 @@ Pose toRigidPose(const Eigen::Matrix4d& m, const std::string& what)
     return p;
 }
 
+Pose lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up)
+{
+    const Eigen::Vector3d z = (target - eye).normalized();
+    Eigen::Vector3d x = z.cross(up);
+    if (x.norm() < 1e-6) x = z.cross(Eigen::Vector3d::UnitY());
+    x.normalize();
+    Pose p = Pose::Identity();
+    p.linear().col(0) = x;
+    p.linear().col(1) = z.cross(x);
+    p.linear().col(2) = z;
+    p.translation() = eye;
+    return p;
+}
+
 Pose readPoseFile(const std::filesystem::path& file)
 {
     std::ifstream in(file);

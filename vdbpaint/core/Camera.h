@@ -37,6 +37,11 @@ Intrinsics cameraPreset(const std::string& name);
 /// finite or is not a rigid transform (rotation not orthonormal within 1e-3).
 Pose readPoseFile(const std::filesystem::path& file);
 
+/// Camera-to-world pose at @a eye looking at @a target, with the image's y axis pointing along
+/// -@a up as far as possible (x right, y down, z forward). Falls back to world y when the view is
+/// parallel to @a up.
+Pose lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
+
 /// Checks that a matrix is finite and rigid; @throw InputError with @a what in the message if not.
 Pose toRigidPose(const Eigen::Matrix4d& m, const std::string& what);
 

@@ -557,20 +557,6 @@ void applySensorNoise(RenderedFrame& frame, const cv::Mat& incidenceCos, std::mt
     }
 }
 
-/// Camera-to-world pose at @a eye looking at @a target, image y pointing down (world z up).
-Pose lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target)
-{
-    const Eigen::Vector3d forward = (target - eye).normalized();
-    const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
-    const Eigen::Vector3d down = forward.cross(right);
-    Pose pose = Pose::Identity();
-    pose.linear().col(0) = right;
-    pose.linear().col(1) = down;
-    pose.linear().col(2) = forward;
-    pose.translation() = eye;
-    return pose;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Writing. Every file goes through a temporary beside it and a rename, so an interrupted run
 // never leaves a half-written frame for a reader to trip over.
