@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <memory>
+#include <sstream>
 
 namespace vdbpaint::cli {
 
@@ -32,8 +33,12 @@ void addInfoCommand(CLI::App& app)
                            world.min().z(), world.max().x(), world.max().y(), world.max().z());
             total += g->memUsage();
         }
-        if (auto classes = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes"))
-            fmt::print("  classes:\n{}", classes->value());
+        if (auto classes = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
+            fmt::print("  classes (id name r g b):\n");
+            std::istringstream lines(classes->value());
+            for (std::string line; std::getline(lines, line);)
+                if (!line.empty()) fmt::print("    {}\n", line);
+        }
         else
             fmt::print("  classes: none\n");
         fmt::print("  memory: {:.2f} MiB in {} grids\n", double(total) / (1024.0 * 1024.0), grids->size());
