@@ -20,8 +20,8 @@
 ///    D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight), where the observation weight w is 1
 ///    in front of the measured surface and ramps linearly down to 0.05 one truncation behind it
 ///    (Curless & Levoy's ramp: behind the surface a depth sample says little). On 7-Scenes the
-///    ramp lowers the median distance error by about 10%. The pass is bound by the memory
-///    traffic of the leaf buffers (20 bytes a voxel), so the next leaf's bricks are prefetched.
+///    ramp lowers the median distance error by about 10%. The pass stalls on loads of the leaf
+///    buffers (20 bytes a voxel) and of the depth image, so the next leaf's bricks are prefetched.
 /// The signed distance is projective: measured depth minus the voxel's depth along the optical
 /// axis. Only voxels within one truncation of the measured surface are updated (farther behind
 /// they are occluded; farther in front is free space, updated to +truncation only with
