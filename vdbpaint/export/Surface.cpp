@@ -29,12 +29,12 @@ openvdb::FloatGrid::Ptr redistancedSurface(const Scene& scene)
         surface = openvdb::FloatGrid::create(trunc);
     } else {
         // Exact Euclidean distance to the fused zero crossing (meshToVolume wants index space)...
-        const openvdb::math::Transform::Ptr indexXform = scene.transform()->copy();
+        const openvdb::math::Transform& xform = *scene.transform();
         std::vector<openvdb::Vec3s> indexPoints(mesh.points.size());
         for (size_t i = 0; i < mesh.points.size(); ++i)
-            indexPoints[i] = openvdb::Vec3s(indexXform->worldToIndex(openvdb::Vec3d(mesh.points[i])));
+            indexPoints[i] = openvdb::Vec3s(xform.worldToIndex(openvdb::Vec3d(mesh.points[i])));
         const openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> indexMesh(indexPoints, mesh.triangles);
-        surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(indexMesh, *indexXform, bandVoxels, bandVoxels,
+        surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(indexMesh, xform, bandVoxels, bandVoxels,
                                                                    openvdb::tools::UNSIGNED_DISTANCE_FIELD);
         // ...signed like the fused distance. Voxels the cameras never saw have no sign: they are
         // made inactive and take their sign from the signed flood fill below.

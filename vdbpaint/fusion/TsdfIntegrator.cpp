@@ -45,14 +45,12 @@ struct BandLeaf {
 };
 
 /// The camera as the inner loops need it: world-to-camera rotation/translation in float.
-struct ProjectionT {
+struct Projection {
     Eigen::Matrix3f rotation;     // world -> camera
     Eigen::Vector3f translation;  // world -> camera
     float fx, fy, cx, cy;
     int width, height;
 };
-
-inline uint64_t leafKeyOf(const BandLeaf& leaf) { return packBrick(leaf.origin.x(), leaf.origin.y(), leaf.origin.z()); }
 
 /// Collects the leaves (and bricks of leaves) that the truncation band of @a frame passes through.
 std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, double voxelSize,
@@ -112,8 +110,10 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
     std::sort(all.begin(), all.end());
     all.erase(std::unique(all.begin(), all.end()), all.end());
     std::vector<BandLeaf> leaves;
-    for (const uint64_t key : all) {
-        if (leaves.empty() || (key >> 3) != (leafKeyOf(leaves.back()) >> 3)) leaves.push_back({leafOfKey(key), 0});
+    uint64_t lastLeaf = ~uint64_t(0);
+    for (const uint64_t key : all) { // sorted, so a leaf's bricks are adjacent
+        if ((key >> 3) != lastLeaf) leaves.push_back({leafOfKey(key), 0});
+        lastLeaf = key >> 3;
         leaves.back().bricks = static_cast<uint8_t>(leaves.back().bricks | (1u << (key & 7)));
     }
     return leaves;
@@ -136,7 +136,7 @@ const Column kColumnIndex = Column::LinSpaced(kBrickDim, 0.0f, float(kBrickDim -
 /// Updates the voxels of a leaf's touched bricks from the frame. Returns how many were updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
 template <bool kColor>
-size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* depthData,
+size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* depthData,
                      const uint8_t* colorData, float minDepth, float maxDepth, float maxWeight, float voxelSize,
                      float truncation, float farthestFront)
 {
@@ -154,7 +154,8 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* d
     openvdb::Vec3f* const rgb = kColor ? leaf.color->buffer().data() : nullptr;
     const int w = cam.width;
     const float maxU = float(cam.width) - 0.5f, maxV = float(cam.height) - 0.5f;
-    const float nearZ = minDepth - truncation, farZ = maxDepth + truncation;
+    // Voxels nearer than this cannot reach valid depth; it also keeps 1/Z away from Z <= 0.
+    const float nearZ = minDepth - truncation;
     LeafT::NodeMaskType touched;
 
     // Each brick column of 4 voxels runs branch-free through projection, depth gather and the band
@@ -175,7 +176,7 @@ size_t integrateLeaf(const LeafSet& leaf, const ProjectionT& cam, const float* d
             const Column A = q.x() + dzA * kColumnIndex, B = q.y() + dzB * kColumnIndex, Z = q.z() + dzZ * kColumnIndex;
             const Column invZ = Z.max(1e-3f).inverse();
             const Column uf = A * invZ, vf = B * invZ;
-            const auto in = (Z >= nearZ) && (Z <= farZ) && (uf >= -0.5f) && (vf >= -0.5f) && (uf < maxU) && (vf < maxV);
+            const auto in = (Z >= nearZ) && (uf >= -0.5f) && (vf >= -0.5f) && (uf < maxU) && (vf < maxV);
             const ColumnI p = ((vf + 0.5f).cast<int>() * w + (uf + 0.5f).cast<int>()).max(0).min(lastPixel);
             unsigned inside = 0;
             for (int z = 0; z < kBrickDim; ++z) {
@@ -249,7 +250,7 @@ inline void prefetchLeaf(const LeafSet& leaf)
 
 /// Orders leaves by where their centres project, in 32-pixel tiles, so that consecutive leaves
 /// read neighbouring depth and colour pixels (the images do not fit in L2).
-void sortByImageTile(std::vector<LeafSet>& leaves, const ProjectionT& cam, float voxelSize)
+void sortByImageTile(std::vector<LeafSet>& leaves, const Projection& cam, float voxelSize)
 {
     std::vector<std::pair<uint32_t, LeafSet>> keyed(leaves.size());
     const float half = 0.5f * kLeafDim * voxelSize;
@@ -318,7 +319,7 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     for (const LeafSet& l : leaves) stats.bricks += std::bitset<8>(l.bricks).count();
 
     // Pass 2: one task per group of leaves; leaves are disjoint, so no locking.
-    ProjectionT cam;
+    Projection cam;
     const Pose worldToCamera = frame.cameraToWorld.inverse();
     cam.rotation = worldToCamera.linear().cast<float>();
     cam.translation = worldToCamera.translation().cast<float>();
