@@ -11,7 +11,7 @@ JOBS="${VDBPAINT_JOBS:-$(nproc)}"
 PACKAGES=(
   build-essential cmake pkg-config
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev
-  libeigen3-dev libopencv-dev libopenexr-dev
+  libeigen3-dev libopencv-dev libopenexr-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
   gnuplot-nox xvfb xauth

@@ -3,7 +3,10 @@
 /// @brief The vdbpaint subcommands. Each adds itself to the CLI11 app; its callback throws
 /// vdbpaint::InputError for bad input, which main() prints and turns into exit status 1.
 
+#include "vdbpaint/label/MeanFieldSolver.h"
+
 #include <CLI/CLI.hpp>
+#include <string>
 
 namespace vdbpaint::cli {
 
@@ -13,5 +16,13 @@ void addExportCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addSampleCommand(CLI::App& app);
 void addAccuracyCommand(CLI::App& app);
+void addImportCommand(CLI::App& app);
+void addLabelCommand(CLI::App& app);
+void addEvalCommand(CLI::App& app);
+void addSimulateStrokesCommand(CLI::App& app);
+
+/// --solver (into @a method), --radius, --theta-*, --sigma-*, --theta-bg, --confidence
+/// (defined in LabelCommand.cpp; the predict command shares them).
+void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& method);
 
 } // namespace vdbpaint::cli

@@ -21,6 +21,10 @@ int main(int argc, char** argv)
     vdbpaint::cli::addRenderCommand(app);
     vdbpaint::cli::addSampleCommand(app);
     vdbpaint::cli::addAccuracyCommand(app);
+    vdbpaint::cli::addImportCommand(app);
+    vdbpaint::cli::addLabelCommand(app);
+    vdbpaint::cli::addEvalCommand(app);
+    vdbpaint::cli::addSimulateStrokesCommand(app);
     app.parse_complete_callback([&] { spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info); });
     // Messages (progress, warnings) go to stderr, so stdout carries only results.
     spdlog::set_default_logger(spdlog::stderr_color_mt("vdbpaint"));

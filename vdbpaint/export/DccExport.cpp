@@ -54,7 +54,7 @@ void exportDccVdb(const Scene& scene, const std::filesystem::path& file, const D
 {
     openvdb::MetaMap meta;
     meta.insertMeta("creator", openvdb::StringMetadata(versionString()));
-    meta.insertMeta("vdbpaint_classes", openvdb::StringMetadata("0 background 0 0 0\n"));
+    meta.insertMeta("vdbpaint_classes", openvdb::StringMetadata(scene.classes.toText()));
     writeVdbAtomically(file, dccGrids(scene), meta, options.compression);
 }
 

@@ -9,6 +9,7 @@
 #include <openvdb/io/Stream.h>
 
 #include <fstream>
+#include <sstream>
 #include <mutex>
 
 namespace vdbpaint {
@@ -42,7 +43,19 @@ Scene::Scene(double voxelSize, double truncation)
 
 openvdb::Index64 Scene::memoryBytes() const
 {
-    return sdf->memUsage() + weight->memUsage() + color->memUsage();
+    openvdb::Index64 bytes = sdf->memUsage() + weight->memUsage() + color->memUsage();
+    for (const auto& g : {label, userLabel, gtLabel, gtInstance})
+        if (g) bytes += g->memUsage();
+    if (labelQ) bytes += labelQ->memUsage();
+    return bytes;
+}
+
+openvdb::Int32Grid::Ptr Scene::createLabelGrid(const std::string& name) const
+{
+    openvdb::Int32Grid::Ptr grid = openvdb::Int32Grid::create(0);
+    grid->setName(name);
+    grid->setTransform(mTransform);
+    return grid;
 }
 
 void writeVdbAtomically(const std::filesystem::path& file, const openvdb::GridPtrVec& grids,
@@ -104,8 +117,11 @@ void Scene::save(const std::filesystem::path& file) const
     meta.insertMeta("creator", openvdb::StringMetadata(versionString()));
     meta.insertMeta("vdbpaint_voxel_size", openvdb::DoubleMetadata(mVoxelSize));
     meta.insertMeta("vdbpaint_truncation", openvdb::DoubleMetadata(mTruncation));
+    meta.insertMeta("vdbpaint_classes", openvdb::StringMetadata(classes.toText()));
     openvdb::GridPtrVec grids{sdf, weight, color};
-    if (label) grids.push_back(label);
+    for (const auto& g : {label, userLabel, gtLabel, gtInstance})
+        if (g) grids.push_back(g);
+    if (labelQ) grids.push_back(labelQ);
     writeVdbAtomically(file, grids, meta);
 }
 
@@ -115,12 +131,17 @@ Scene Scene::load(const std::filesystem::path& file)
     openvdb::GridPtrVecPtr grids = readVdb(file, &meta);
     openvdb::FloatGrid::Ptr sdf, weight;
     openvdb::Vec3fGrid::Ptr color;
-    openvdb::Int32Grid::Ptr label;
+    openvdb::Int32Grid::Ptr label, userLabel, gtLabel, gtInstance;
+    openvdb::Int64Grid::Ptr labelQ;
     for (auto& g : *grids) {
         if (g->getName() == "sdf") sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         else if (g->getName() == "weight") weight = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         else if (g->getName() == "color") color = openvdb::gridPtrCast<openvdb::Vec3fGrid>(g);
         else if (g->getName() == "label") label = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+        else if (g->getName() == "user_label") userLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+        else if (g->getName() == "gt_label") gtLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+        else if (g->getName() == "gt_instance") gtInstance = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+        else if (g->getName() == "label_q") labelQ = openvdb::gridPtrCast<openvdb::Int64Grid>(g);
     }
     if (!sdf) throw InputError(fmt::format("{}: not a vdbpaint scene (no float grid named 'sdf')", file.string()));
     if (!sdf->transform().isLinear() || !sdf->hasUniformVoxels())
@@ -142,8 +163,19 @@ Scene Scene::load(const std::filesystem::path& file)
     }
     if (color) scene.color = color;
     scene.label = label;
+    scene.userLabel = userLabel;
+    scene.gtLabel = gtLabel;
+    scene.gtInstance = gtInstance;
+    scene.labelQ = labelQ;
+    if (auto m = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
+        std::istringstream text(m->value());
+        scene.classes = ClassTable::parse(text, file.string() + " (metadata vdbpaint_classes)");
+    }
     scene.weight->setTransform(scene.mTransform);
     scene.color->setTransform(scene.mTransform);
+    for (const auto& g : {scene.label, scene.userLabel, scene.gtLabel, scene.gtInstance})
+        if (g) g->setTransform(scene.mTransform);
+    if (scene.labelQ) scene.labelQ->setTransform(scene.mTransform);
     return scene;
 }
 

@@ -8,7 +8,11 @@
 /// - "weight" FloatGrid: accumulated fusion weight (unitless, capped), background 0.
 /// - "color"  Vec3fGrid: RGB in 0..1, background 0.
 /// The three share one topology; operators work leaf by leaf over "sdf" and probe the others.
-/// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_voxel_size", "vdbpaint_truncation".
+/// - "label", "user_label", "gt_label", "gt_instance" Int32Grid and "label_q" Int64Grid: see below.
+/// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_voxel_size", "vdbpaint_truncation",
+/// "vdbpaint_classes" (ClassTable::toText()).
+
+#include "vdbpaint/scene/ClassTable.h"
 
 #include <openvdb/openvdb.h>
 
@@ -30,8 +34,19 @@ public:
     openvdb::FloatGrid::Ptr sdf;
     openvdb::FloatGrid::Ptr weight;
     openvdb::Vec3fGrid::Ptr color;
-    /// "label" Int32Grid of class ids (0 = unlabeled); null until the scene is labelled.
-    openvdb::Int32Grid::Ptr label;
+    /// Label grids (Int32, class ids, 0 = unlabeled, background 0); each is null until it exists.
+    openvdb::Int32Grid::Ptr label;      ///< "label": the MPM labels of the mean-field solver (eq. 13)
+    openvdb::Int32Grid::Ptr userLabel;  ///< "user_label": what the user painted (eq. 6 unaries)
+    openvdb::Int32Grid::Ptr gtLabel;    ///< "gt_label": ground truth from an imported scan (evaluation only)
+    openvdb::Int32Grid::Ptr gtInstance; ///< "gt_instance": ground-truth instance ids (evaluation only)
+    /// "label_q": the mean-field marginals Q, kept between calls (see label/ClassDistribution.h for
+    /// the packing: the top 4 classes of each voxel with 8-bit probabilities in one int64).
+    openvdb::Int64Grid::Ptr labelQ;
+    /// The classes, stored as "vdbpaint_classes" file metadata.
+    ClassTable classes;
+
+    /// A new, empty Int32 label grid named @a name on this scene's transform (background 0).
+    openvdb::Int32Grid::Ptr createLabelGrid(const std::string& name) const;
 
     /// Number of observed voxels.
     openvdb::Index64 activeVoxelCount() const { return sdf->activeVoxelCount(); }

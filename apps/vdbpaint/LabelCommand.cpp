@@ -1,0 +1,81 @@
+#include "Commands.h"
+#include "Progress.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/Labeling.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <memory>
+
+namespace vdbpaint::cli {
+
+/// The mean-field options shared by every command that runs the solver.
+void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method)
+{
+    cmd.add_option("--solver", method, "fast (sampled neighbourhood) or reference (every neighbour within the radius)")
+        ->check(CLI::IsMember({"fast", "reference"}))
+        ->capture_default_str();
+    cmd.add_option("--radius", p.radius, "Neighbourhood radius, metres")->capture_default_str();
+    cmd.add_option("--theta-p", p.thetaP, "Weight of the position kernel (eq. 4)")->capture_default_str();
+    cmd.add_option("--theta-a", p.thetaA, "Weight of the colour kernel (eq. 4)")->capture_default_str();
+    cmd.add_option("--theta-n", p.thetaN, "Weight of the normal kernel (eq. 4)")->capture_default_str();
+    cmd.add_option("--sigma-p", p.sigmaP, "Width of the position kernel, metres")->capture_default_str();
+    cmd.add_option("--sigma-a", p.sigmaA, "Width of the colour kernel, RGB units 0..1")->capture_default_str();
+    cmd.add_option("--sigma-n", p.sigmaN, "Width of the normal kernel, unit-normal difference")->capture_default_str();
+    cmd.add_option("--theta-bg", p.thetaBackground, "Cost of a non-background class where nothing is known (eq. 5)")
+        ->capture_default_str();
+    cmd.add_option("--confidence", p.confidence, "Skip voxels at least this sure of their label (adaptive scheduling; > 1 disables)")
+        ->capture_default_str();
+}
+
+void addLabelCommand(CLI::App& app)
+{
+    struct Args {
+        std::string input, output, classes, strokes, method = "fast";
+        int iterations = 200;
+        MeanFieldParams params;
+    };
+    auto args = std::make_shared<Args>();
+    CLI::App* cmd = app.add_subcommand(
+        "label", "Apply paint/erase/enclose strokes and propagate them with mean-field (writes user_label, label, label_q)");
+    cmd->add_option("SCENE", args->input, "Scene volume from fuse or import")->required();
+    cmd->add_option("--classes", args->classes, "Class table file (id name [r g b] per line); default: the scene's own");
+    cmd->add_option("--strokes", args->strokes, "Strokes file (paint/erase/enclose lines)")->required();
+    cmd->add_option("-o,--output", args->output, "Output volume")->required();
+    cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    addMeanFieldOptions(*cmd, args->params, args->method);
+    cmd->callback([args] {
+        Scene scene = Scene::load(args->input);
+        if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
+        if (scene.classes.size() < 2)
+            throw InputError(fmt::format("{}: the scene has no classes; give --classes FILE", args->input));
+        const std::vector<Stroke> strokes = readStrokeFile(args->strokes, scene.classes);
+        args->params.method = args->method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
+        MeanFieldSolver solver(scene, args->params);
+        size_t painted = 0;
+        for (const Stroke& s : strokes) {
+            const UserLabelEdit edit = applyStroke(scene, solver, s);
+            painted += edit.changes.size();
+        }
+        spdlog::info("{} strokes, {} user-label voxels changed; {} band voxels, {} stencil offsets", strokes.size(), painted,
+                     solver.bandVoxelCount(), solver.stencilSize());
+        ProgressBar bar("mean-field");
+        const ConvergenceStats stats = solveToConvergence(solver, args->iterations, [&](int i, const MeanFieldStepStats& s) {
+            bar.update(size_t(i), size_t(args->iterations), fmt::format("{} labels changed", s.changedLabels));
+        });
+        bar.finish();
+        solver.writeLabels();
+        scene.save(args->output);
+        fmt::print("{} after {} iterations, {:.1f} ms per iteration (median), {} labels changed in the last; "
+                   "Q {:.1f} bytes per band voxel; wrote {}\n",
+                   stats.converged ? "converged" : "stopped", stats.iterations, stats.msPerIteration, stats.lastChangedLabels,
+                   solver.qBytesPerVoxel(), args->output);
+    });
+}
+
+} // namespace vdbpaint::cli

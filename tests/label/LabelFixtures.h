@@ -1,0 +1,45 @@
+#pragma once
+// Hand-built scenes for the labelling tests: a plane z = 0 whose two halves (x < 0, x >= 0)
+// differ in colour, with an exact signed distance in the band.
+#include "vdbpaint/scene/Scene.h"
+
+#include <sstream>
+
+namespace vdbpaint::test {
+
+constexpr double kPlaneVoxel = 0.01;
+constexpr int kPlaneHalfWidth = 30; ///< voxels each side of x = 0 and y = 0
+
+/// The plane with colour @a colorAt(x, y) (voxel indices).
+template <typename ColorAt>
+Scene colouredPlane(const ColorAt& colorAt)
+{
+    Scene scene(kPlaneVoxel, 4 * kPlaneVoxel);
+    auto sdf = scene.sdf->getAccessor();
+    auto weight = scene.weight->getAccessor();
+    auto color = scene.color->getAccessor();
+    for (int x = -kPlaneHalfWidth; x < kPlaneHalfWidth; ++x)
+        for (int y = -kPlaneHalfWidth; y < kPlaneHalfWidth; ++y)
+            for (int z = -3; z <= 3; ++z) {
+                const openvdb::Coord ijk(x, y, z);
+                sdf.setValue(ijk, static_cast<float>(z * kPlaneVoxel));
+                weight.setValue(ijk, 1.0f);
+                color.setValue(ijk, colorAt(x, y));
+            }
+    std::istringstream classes("0 background\n1 red\n2 blue\n3 spare\n");
+    scene.classes = ClassTable::parse(classes, "test classes");
+    return scene;
+}
+
+inline Scene twoColourPlane(const openvdb::Vec3f& left = {0.8f, 0.1f, 0.1f}, const openvdb::Vec3f& right = {0.1f, 0.1f, 0.8f})
+{
+    return colouredPlane([&](int x, int) { return x < 0 ? left : right; });
+}
+
+/// The label of the surface voxel (z = 0) at (x, y), 0 when absent.
+inline int surfaceLabel(const Scene& scene, int x, int y)
+{
+    return scene.label ? scene.label->tree().getValue(openvdb::Coord(x, y, 0)) : 0;
+}
+
+} // namespace vdbpaint::test

@@ -1,0 +1,77 @@
+#include "vdbpaint/label/Labeling.h"
+
+#include "vdbpaint/label/Enclose.h"
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+namespace vdbpaint {
+
+namespace {
+/// Classes that lose user-labelled voxels when @a edit goes from "before" to "after" (or back).
+std::vector<int> classesLosingLabels(const UserLabelEdit& edit, bool forward)
+{
+    std::vector<int> classes;
+    for (const auto& c : edit.changes) {
+        const int lost = forward ? c.before : c.after, gained = forward ? c.after : c.before;
+        if (lost > 0 && lost != gained) classes.push_back(lost);
+    }
+    std::sort(classes.begin(), classes.end());
+    classes.erase(std::unique(classes.begin(), classes.end()), classes.end());
+    return classes;
+}
+} // namespace
+
+void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
+{
+    undo(scene, edit);
+    solver.forgetClasses(classesLosingLabels(edit, false));
+    solver.markDirty(edit.bounds());
+}
+
+void redoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
+{
+    redo(scene, edit);
+    solver.forgetClasses(classesLosingLabels(edit, true));
+    solver.markDirty(edit.bounds());
+}
+
+UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke)
+{
+    UserLabelEdit edit;
+    switch (stroke.kind) {
+    case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points); break;
+    case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points); break;
+    case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
+    }
+    solver.forgetClasses(classesLosingLabels(edit, true));
+    solver.markDirty(edit.bounds());
+    return edit;
+}
+
+ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,
+                                    const std::function<void(int, const MeanFieldStepStats&)>& onStep)
+{
+    ConvergenceStats result;
+    std::vector<double> ms;
+    while (result.iterations < maxIterations) {
+        const auto start = std::chrono::steady_clock::now();
+        const MeanFieldStepStats step = solver.step();
+        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        ++result.iterations;
+        result.lastChangedLabels = step.changedLabels;
+        if (onStep) onStep(result.iterations, step);
+        if (step.changedLabels == 0 && step.largestChange <= solver.params().tolerance) {
+            result.converged = true;
+            break;
+        }
+    }
+    if (!ms.empty()) {
+        std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+        result.msPerIteration = ms[ms.size() / 2];
+    }
+    return result;
+}
+
+} // namespace vdbpaint

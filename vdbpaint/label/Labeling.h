@@ -1,0 +1,34 @@
+#pragma once
+/// @file Labeling.h
+/// @brief Strokes applied to a scene and its solver, and mean-field run to convergence: what the
+/// `label` command, the viewer and the tests share.
+
+#include "vdbpaint/label/MeanFieldSolver.h"
+#include "vdbpaint/label/StrokeFile.h"
+#include "vdbpaint/label/UserLabels.h"
+
+#include <functional>
+
+namespace vdbpaint {
+
+/// Applies @a stroke: paint and erase edit scene.userLabel (the returned edit undoes it) and mark
+/// their neighbourhood dirty; enclose adds its unary source (eq. 7-8) to @a solver.
+UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke);
+/// Undoes / redoes a paint or erase edit in the user labels and in what the solver propagated
+/// from them (classes that lose user labels are re-grown from the strokes that remain).
+void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit);
+void redoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit);
+
+struct ConvergenceStats {
+    int iterations = 0;
+    double msPerIteration = 0.0; ///< median
+    size_t lastChangedLabels = 0;
+    bool converged = false;      ///< a step changed no MPM label and no Q_i(l) by more than the tolerance
+};
+
+/// Steps @a solver until it converges (see ConvergenceStats::converged), or @a maxIterations steps.
+/// @a onStep (optional) sees each step's number and stats, e.g. for progress.
+ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,
+                                    const std::function<void(int, const MeanFieldStepStats&)>& onStep = {});
+
+} // namespace vdbpaint

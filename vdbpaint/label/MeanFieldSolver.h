@@ -1,0 +1,138 @@
+#pragma once
+/// @file MeanFieldSolver.h
+/// @brief Dynamic mean-field inference of the CRF of paper section 5 over a Scene's band voxels.
+///
+/// @code
+/// MeanFieldSolver solver(scene, MeanFieldParams{});
+/// paintUserLabels(scene, 3, 0.05, stroke);   // user labels (eq. 6)
+/// solver.markDirty(edit.bounds());            // their neighbourhood must be revisited
+/// while (solver.step().changedLabels > 0) {}  // or step(region) a few times per rendered frame
+/// solver.writeLabels();                       // scene.label = argmax Q (eq. 13)
+/// @endcode
+///
+/// Model. The variables are the band voxels (active sdf voxels with |sdf| < truncation). Potts
+/// pairwise costs (eq. 3) with the edge-sensitive weight of eq. (4),
+///   lambda_ij = theta_p exp(-|p_i - p_j|^2 / 2 sigma_p^2) + theta_a exp(-|a_i - a_j|^2 / 2 sigma_a^2)
+///             + theta_n exp(-|n_i - n_j|^2 / 2 sigma_n^2),
+/// over the band neighbours j within @c radius (p: position in metres, a: RGB 0..1, n: unit normal
+/// from the sdf gradient). The paper writes the kernels without bandwidths; they are made explicit
+/// here. Since the Potts message sum_j lambda_ij (1 - Q_j(l)) differs from -sum_j lambda_ij Q_j(l)
+/// by a term equal for every l, the update (eq. 10-12) is
+///   Q_i(l) ~ exp(-phi_i(l) + (1/N_i) sum_j lambda_ij Q_j(l)),
+/// with N_i the number of band voxels the stencil finds around i: the paper's sum made an average,
+/// so the thetas mean the same at any voxel size and band thickness, and the sampled stencil of
+/// the fast solver estimates the same quantity as the full one. theta is then the energy of a
+/// neighbourhood entirely in agreement.
+///
+/// One deviation from the paper: the background class (id 0) takes part in the unaries only, not
+/// in the pairwise sums. With background in the Potts sums, the unlabelled voxels, all leaning to
+/// background by eq. (5), reinforce each other within two iterations and a stroke cannot spread
+/// (measured on a plane: it never left the painted disc). Without it, background means "nothing
+/// known", and a class spreads wherever its edge-weighted support exceeds theta_bg: across
+/// similar colours and normals, not across edges, where lambda is small.
+///
+/// Solvers. Both visit the neighbourhood ball; the reference visits every voxel in it, the fast
+/// one a fixed sample of @c fastStencilSize offsets: the 6 face neighbours and a pseudo-random
+/// (fixed seed) subset of the rest, so its average estimates the full one. (A regular lattice of
+/// every s-th voxel was tried first: it splits the band into s^3 sub-grids that never exchange
+/// labels.)
+///
+/// Dynamics (section 5.2). Q lives in scene.labelQ (ClassDistribution packing) and persists
+/// between calls and sessions. A step is one sequential (Gauss-Seidel) sweep, as in classic
+/// mean-field, made parallel by colouring leaves: leaves whose coordinates agree modulo the reach
+/// + 1 cannot see each other, so they update in place concurrently, deterministically; voxels in
+/// a leaf are swept forwards on even steps and backwards on odd ones. Measured on ScanNet, a
+/// Jacobi (ping-pong) iteration moved a label front by about one voxel, far too slow to converge
+/// in a few hundred iterations. Adaptive scheduling: a leaf is recomputed only if it
+/// or a leaf within reach changed in the previous step, or was marked dirty (exact: otherwise its
+/// inputs are unchanged); within leaves that are not dirty, voxels whose top probability is at
+/// least @c confidence are skipped (the paper's heuristic). step(region) restricts a step to the
+/// leaves meeting an index-space box (a stroke's neighbourhood, a view frustum's bounds).
+
+#include "vdbpaint/label/Unary.h"
+#include "vdbpaint/scene/Scene.h"
+
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+namespace vdbpaint {
+
+enum class MeanFieldMethod { Reference, Fast };
+
+struct MeanFieldParams {
+    MeanFieldMethod method = MeanFieldMethod::Fast;
+    double radius = 0.06;       ///< metres; neighbourhood radius (the paper: 6 cm)
+    double thetaP = 1.0;        ///< weight of the position kernel
+    double thetaA = 8.0;        ///< weight of the appearance (colour) kernel
+    double thetaN = 4.0;        ///< weight of the normal kernel
+    double sigmaP = 0.03;       ///< metres
+    double sigmaA = 0.25;       ///< RGB units (0..1)
+    double sigmaN = 0.3;        ///< unit-normal difference
+    double thetaBackground = 0.05;///< eq. (5): cost of a non-background class where nothing is known
+    double confidence = 0.99;   ///< skip voxels at least this sure (adaptive scheduling); > 1 disables
+    int fastStencilSize = 24;   ///< Fast: number of stencil offsets (>= 6)
+    double tolerance = 0.02;    ///< converged when no label changes and no Q_i(l) moves by more
+};
+
+struct MeanFieldStepStats {
+    size_t leavesVisited = 0;
+    size_t voxelsUpdated = 0;
+    size_t changedLabels = 0;  ///< voxels whose MPM label (eq. 13) changed in this step
+    float largestChange = 0.0f; ///< largest change of any Q_i(l) in this step
+};
+
+class MeanFieldSolver {
+public:
+    /// Builds the band, the normals and (where missing) Q from the unaries.
+    /// @throw InputError for inconsistent parameters.
+    MeanFieldSolver(Scene& scene, const MeanFieldParams& params);
+    ~MeanFieldSolver();
+
+    /// Re-reads the scene after fusion or import changed it: band topology (new voxels start from
+    /// their unary), colours and normals. Marks changed leaves dirty.
+    void refresh();
+    /// Adds a unary source (eq. 7-9); later sources override earlier ones. Marks all leaves dirty.
+    void addUnarySource(std::shared_ptr<const UnarySource> source);
+    /// The voxels in @a box (index space), dilated by the radius, are revisited at the next step.
+    void markDirty(const openvdb::CoordBBox& box);
+    /// Forgets Q wherever its MPM class is in @a classes (they start again from their unaries).
+    /// Propagated labels support themselves, so when user labels of a class are erased or undone
+    /// its propagated region must be re-grown from the strokes that remain.
+    void forgetClasses(const std::vector<int>& classes);
+
+    /// One iteration over the scheduled leaves.
+    MeanFieldStepStats step();
+    /// One iteration restricted to the scheduled leaves meeting @a region (index space).
+    MeanFieldStepStats step(const openvdb::CoordBBox& region);
+
+    /// scene.label := MPM labels (eq. 13) of the band voxels (0 where nothing is listed).
+    void writeLabels();
+
+    size_t bandVoxelCount() const;
+    /// Number of stencil offsets of the chosen method.
+    size_t stencilSize() const { return mStencil.size(); }
+    /// Bytes per band voxel of Q (scene.labelQ).
+    double qBytesPerVoxel() const;
+    const MeanFieldParams& params() const { return mParams; }
+
+private:
+    struct Offset {
+        int dx, dy, dz;
+        float positionKernel;
+    };
+    struct BandLeaf;
+    MeanFieldStepStats run(const openvdb::CoordBBox* region);
+
+    Scene& mScene;
+    MeanFieldParams mParams;
+    std::vector<Offset> mStencil;
+    int mReachLeaves = 1; ///< neighbour leaves within reach along each axis
+    uint64_t mSweeps = 0; ///< steps run; odd steps sweep voxels backwards
+    openvdb::Vec3fGrid::Ptr mNormals;
+    std::vector<std::shared_ptr<const UnarySource>> mSources;
+    std::vector<BandLeaf> mLeaves;
+    std::unordered_map<openvdb::Coord, int32_t> mLeafIndex; ///< leaf origin -> index in mLeaves
+};
+
+} // namespace vdbpaint
