@@ -5,9 +5,12 @@
 #include "vdbpaint/export/Surface.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace vdbpaint::cli {
 
@@ -19,7 +22,7 @@ void addExportCommand(CLI::App& app)
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand("export", "Export a scene for DCC tools: a Houdini/Blender .vdb and/or a PLY mesh");
     cmd->add_option("SCENE", args->input, "Scene volume from fuse or import")->required();
-    cmd->add_option("--vdb", args->vdb, "Write surface (level set), density (fog), color, label grids here");
+    cmd->add_option("--vdb", args->vdb, "Write surface (level set), density (fog), color, label grids (and prob_<class> fog grids when labelled) here");
     cmd->add_option("--mesh", args->mesh, "Write a binary PLY triangle mesh with per-vertex colour here");
     cmd->add_option("--compression", args->compression, "VDB compression: blosc, zip or none")
         ->check(CLI::IsMember({"blosc", "zip", "none"}))
@@ -30,8 +33,8 @@ void addExportCommand(CLI::App& app)
         if (!args->vdb.empty()) {
             DccExportOptions options;
             options.compression = args->compression;
-            exportDccVdb(scene, args->vdb, options);
-            fmt::print("wrote {} (surface, density, color, label)\n", args->vdb);
+            const std::vector<std::string> grids = exportDccVdb(scene, args->vdb, options);
+            fmt::print("wrote {} ({})\n", args->vdb, fmt::join(grids, ", "));
         }
         if (!args->mesh.empty()) {
             const TriangleMesh mesh = extractTriangleMesh(scene);

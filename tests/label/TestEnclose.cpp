@@ -46,7 +46,7 @@ TEST(Enclose, LabelsTheEnclosedObjectAndNotItsSurroundings)
 {
     Scene scene = planeWithSquare();
     MeanFieldParams params;
-    params.thetaBackground = 4.5; // a lone gesture: stop at the colour edge
+    params.thetaBackground = 5.5; // a lone gesture: stop at the colour edge
     MeanFieldSolver solver(scene, params);
     // A rough polygon, a few centimetres larger than the 12 cm square on every side.
     applyStroke(scene, solver, encloseAround(-0.2, -0.04, 0.0, 0.14, 3));

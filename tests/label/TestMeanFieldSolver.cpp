@@ -42,7 +42,7 @@ MeanFieldParams paramsFor(MeanFieldMethod method)
 {
     MeanFieldParams p;
     p.method = method;
-    p.thetaBackground = 4.5;
+    p.thetaBackground = 5.5;
     return p;
 }
 

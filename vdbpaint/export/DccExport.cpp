@@ -1,11 +1,66 @@
 #include "vdbpaint/export/DccExport.h"
 
 #include "vdbpaint/export/Surface.h"
+#include "vdbpaint/label/ClassDistribution.h"
 
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
+#include <tbb/parallel_for.h>
+
+#include <array>
+#include <map>
+#include <memory>
+#include <utility>
 
 namespace vdbpaint {
+
+namespace {
+
+using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+
+/// The prob_<class> grids of dccGrids(), by class id. Each Q leaf yields one float leaf per class
+/// it lists (in parallel); the leaves are then added to their class's grid (in parallel by class).
+std::vector<openvdb::FloatGrid::Ptr> probabilityGrids(const Scene& scene)
+{
+    openvdb::tree::LeafManager<const openvdb::Int64Tree> qLeaves(scene.labelQ->tree());
+    std::vector<std::vector<std::pair<int, std::unique_ptr<FloatLeaf>>>> perLeaf(qLeaves.leafCount());
+    qLeaves.foreach([&](const openvdb::Int64Tree::LeafNodeType& q, size_t n) {
+        std::array<FloatLeaf*, ClassTable::kMaxId + 1> leafOf{};
+        for (auto it = q.cbeginValueOn(); it; ++it) {
+            const ClassDistribution d = ClassDistribution::unpack(*it);
+            for (int s = 0; s < d.count(); ++s) {
+                const int id = d.classes[s];
+                if (id == 0) continue;
+                if (!leafOf[id]) {
+                    perLeaf[n].emplace_back(id, std::make_unique<FloatLeaf>(q.origin(), 0.0f, false));
+                    leafOf[id] = perLeaf[n].back().second.get();
+                }
+                leafOf[id]->setValueOn(it.pos(), d.probability(s));
+            }
+        }
+    });
+
+    std::map<int, std::vector<std::unique_ptr<FloatLeaf>>> byClass;
+    for (auto& leaves : perLeaf)
+        for (auto& [id, leaf] : leaves) byClass[id].push_back(std::move(leaf));
+    std::vector<decltype(byClass)::value_type*> classes;
+    for (auto& entry : byClass) classes.push_back(&entry);
+    std::vector<openvdb::FloatGrid::Ptr> grids(classes.size());
+    tbb::parallel_for(size_t(0), classes.size(), [&](size_t c) {
+        const int id = classes[c]->first;
+        openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(0.0f);
+        for (auto& leaf : classes[c]->second) grid->tree().addLeaf(leaf.release());
+        const ClassInfo* info = scene.classes.find(id);
+        grid->setName("prob_" + (info ? info->name : std::to_string(id)));
+        grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+        grid->setSaveFloatAsHalf(true);
+        grid->setTransform(scene.transform()->copy());
+        grids[c] = grid;
+    });
+    return grids;
+}
+
+} // namespace
 
 openvdb::GridPtrVec dccGrids(const Scene& scene)
 {
@@ -47,15 +102,23 @@ openvdb::GridPtrVec dccGrids(const Scene& scene)
     label->setTransform(scene.transform()->copy());
     label->setName("label");
 
-    return {surface, density, color, label};
+    openvdb::GridPtrVec grids{surface, density, color, label};
+    if (scene.labelQ)
+        for (auto& prob : probabilityGrids(scene)) grids.push_back(prob);
+    return grids;
 }
 
-void exportDccVdb(const Scene& scene, const std::filesystem::path& file, const DccExportOptions& options)
+std::vector<std::string> exportDccVdb(const Scene& scene, const std::filesystem::path& file,
+                                      const DccExportOptions& options)
 {
     openvdb::MetaMap meta;
     meta.insertMeta("creator", openvdb::StringMetadata(versionString()));
     meta.insertMeta("vdbpaint_classes", openvdb::StringMetadata(scene.classes.toText()));
-    writeVdbAtomically(file, dccGrids(scene), meta, options.compression);
+    const openvdb::GridPtrVec grids = dccGrids(scene);
+    writeVdbAtomically(file, grids, meta, options.compression);
+    std::vector<std::string> names;
+    for (const auto& g : grids) names.push_back(g->getName());
+    return names;
 }
 
 } // namespace vdbpaint

@@ -9,6 +9,10 @@
 ///   surface, empty beyond (a shell: a scan's flood-filled inside is unbounded).
 /// - "color"   Vec3fGrid: RGB 0..1 on the observed voxels.
 /// - "label"   Int32Grid: class id per observed voxel, 0 = unlabeled (all 0 until labels exist).
+/// - "prob_<class>" FloatGrid, fog-volume class, saved as half float: only when the scene has
+///   mean-field marginals ("label_q"), one per class other than 0 that Q lists anywhere; the
+///   class's probability in Q (quantised to 1/255), active where > 0, background 0. <class> is
+///   the name in the class table, or the id for a class missing from it.
 /// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_classes" (the class table as text,
 /// one "id name r g b" per line).
 
@@ -16,6 +20,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace vdbpaint {
 
@@ -23,10 +28,12 @@ struct DccExportOptions {
     std::string compression = "blosc"; ///< blosc | zip | none
 };
 
-/// Builds the DCC grids of @a scene (surface, density, color, label), in that order.
+/// Builds the DCC grids of @a scene (surface, density, color, label, then prob_* by class id).
 openvdb::GridPtrVec dccGrids(const Scene& scene);
 
-/// Writes dccGrids() to @a file atomically. @throw InputError naming the file on failure.
-void exportDccVdb(const Scene& scene, const std::filesystem::path& file, const DccExportOptions& options = {});
+/// Writes dccGrids() to @a file atomically and returns the names of the grids written, in order.
+/// @throw InputError naming the file on failure.
+std::vector<std::string> exportDccVdb(const Scene& scene, const std::filesystem::path& file,
+                                      const DccExportOptions& options = {});
 
 } // namespace vdbpaint

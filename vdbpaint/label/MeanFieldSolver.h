@@ -65,7 +65,7 @@ struct MeanFieldParams {
     double radius = 0.06;       ///< metres; neighbourhood radius (the paper: 6 cm)
     double thetaP = 1.0;        ///< weight of the position kernel
     double thetaA = 8.0;        ///< weight of the appearance (colour) kernel
-    double thetaN = 4.0;        ///< weight of the normal kernel
+    double thetaN = 8.0;        ///< weight of the normal kernel
     double sigmaP = 0.03;       ///< metres
     double sigmaA = 0.25;       ///< RGB units (0..1)
     double sigmaN = 0.3;        ///< unit-normal difference

@@ -6,7 +6,9 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace vdbpaint {
 
@@ -112,7 +114,8 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
                     id = labelAcc->getValue(openvdb::Coord::round(idx));
                 }
                 view.labelIds.at<int32_t>(v, u) = id;
-                const auto lc = defaultClassColor(id);
+                const ClassInfo* info = scene.classes.find(id);
+                const std::array<uint8_t, 3> lc = info ? info->color : defaultClassColor(id);
                 view.label.at<cv::Vec3b>(v, u) = cv::Vec3b(lc[0], lc[1], lc[2]);
             }
         }

@@ -25,7 +25,7 @@ struct RenderedView {
     cv::Mat normal;   ///< CV_8UC3 RGB, world normal n mapped to (n + 1) / 2, black = no surface
     cv::Mat color;    ///< CV_8UC3 RGB fused colour, black = no surface
     cv::Mat labelIds; ///< CV_32SC1 class id at the surface (0 without labels or no surface)
-    cv::Mat label;    ///< CV_8UC3 RGB class colours (defaultClassColor), black = no surface
+    cv::Mat label;    ///< CV_8UC3 RGB colours from scene.classes (defaultClassColor for ids not in it), black = no surface
 };
 
 /// @param labels optional Int32 label grid over the scene's transform (nullptr: all 0)
