@@ -2,6 +2,7 @@
 //
 // Every run goes through runCli(), which caps what is kept of stderr at 64 KiB (and counts the rest),
 // so a runaway error message cannot fill the disk.
+#include "../CliRunner.h"
 #include "../TestData.h"
 
 #include "vdbpaint/scene/Scene.h"
@@ -26,59 +27,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr size_t kStderrCap = 64 * 1024;
-
-std::string readText(const fs::path& file)
-{
-    std::ifstream in(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void writeText(const fs::path& file, const std::string& text)
-{
-    std::ofstream out(file, std::ios::binary | std::ios::trunc);
-    out << text;
-}
-
-std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
-
-struct CliResult {
-    int rc = -1;       ///< exit status; 141 when killed by SIGPIPE after stderr passed the cap
-    std::string out;   ///< all of stdout
-    std::string err;   ///< stderr, at most kStderrCap bytes
-    bool errCapped() const { return err.size() >= kStderrCap; }
-    std::string all() const { return out + err.substr(0, 2000); }
-    /// The last non-empty line of stdout.
-    std::string lastLine() const
-    {
-        std::istringstream in(out);
-        std::string last;
-        for (std::string line; std::getline(in, line);)
-            if (!line.empty()) last = line;
-        return last;
-    }
-};
-
-/// Runs `vdbpaint ARGS` in folder @a cwd; stdout and stderr land in files there (prefix @a tag).
-/// stderr goes through `head -c 64K`, which then closes the pipe: a runaway message kills the
-/// command with SIGPIPE instead of filling the disk. @a memoryLimitKiB > 0 runs it under ulimit -v.
-CliResult runCli(const fs::path& cwd, const std::string& args, const std::string& tag = "cli", long memoryLimitKiB = 0)
-{
-    const fs::path out = cwd / (tag + ".out.txt"), err = cwd / (tag + ".err.txt"), rc = cwd / (tag + ".rc.txt");
-    const std::string limit = memoryLimitKiB > 0 ? "ulimit -v " + std::to_string(memoryLimitKiB) + " && " : "";
-    const std::string cmd = "cd " + quote(cwd) + " && { " + limit + quote(cliPath()) + " " + args + " 2>&1 >" +
-                            quote(out) + "; echo $? >" + quote(rc) + "; } | head -c " + std::to_string(kStderrCap) +
-                            " >" + quote(err);
-    CliResult r;
-    if (run(cmd) != 0) {
-        ADD_FAILURE() << "shell failed: " << cmd;
-        return r;
-    }
-    r.rc = std::stoi(readText(rc));
-    r.out = readText(out);
-    r.err = readText(err);
-    return r;
-}
 
 fs::path redKitchen() { return sharedData() / "7scenes-redkitchen"; }
 

@@ -1,4 +1,5 @@
 // End-to-end tests of `vdbpaint info` on volumes with label grids.
+#include "../CliRunner.h"
 #include "../TestData.h"
 
 #include "vdbpaint/label/ClassDistribution.h"
@@ -19,34 +20,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string readText(const fs::path& file)
-{
-    std::ifstream in(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-struct CliResult {
-    int rc = -1;
-    std::string out, err;
-};
-
-/// Runs `vdbpaint ARGS` in @a cwd; stderr is capped at 64 KiB.
-CliResult runCli(const fs::path& cwd, const std::string& args)
-{
-    const auto quote = [](const fs::path& p) { return "'" + p.string() + "'"; };
-    const fs::path out = cwd / "cli.out.txt", err = cwd / "cli.err.txt", rc = cwd / "cli.rc.txt";
-    const std::string cmd = "cd " + quote(cwd) + " && { " + quote(cliPath()) + " " + args + " 2>&1 >" + quote(out) +
-                            "; echo $? >" + quote(rc) + "; } | head -c 65536 >" + quote(err);
-    CliResult r;
-    if (run(cmd) != 0) {
-        ADD_FAILURE() << "shell failed: " << cmd;
-        return r;
-    }
-    r.rc = std::stoi(readText(rc));
-    r.out = readText(out);
-    r.err = readText(err);
-    return r;
-}
 
 /// The lines `info` prints for grid @a name: from its "grid '<name>'" line to the next grid or
 /// the class list; empty when the grid is not listed.

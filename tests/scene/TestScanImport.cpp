@@ -1,6 +1,7 @@
 // importScan: analytic planes, spheres and meshes (where the surface must be, which side is
 // positive), the ground-truth vote, determinism, and ScanNet scene0000_00 through the library and
 // the `vdbpaint import` command.
+#include "../CliRunner.h"
 #include "../TestData.h"
 
 #include "vdbpaint/core/Error.h"
@@ -101,34 +102,6 @@ std::vector<Eigen::Vector3d> randomDirections(int n, unsigned seed)
     return out;
 }
 
-std::string readText(const fs::path& file)
-{
-    std::ifstream in(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-struct CliRun {
-    int rc = -1;
-    std::string out, err;
-    std::string lastLine() const
-    {
-        std::istringstream in(out);
-        std::string last;
-        for (std::string line; std::getline(in, line);)
-            if (!line.empty()) last = line;
-        return last;
-    }
-};
-
-CliRun runCli(const fs::path& cwd, const std::string& args)
-{
-    const std::string q = "'" + cwd.string() + "'";
-    CliRun r;
-    r.rc = run("cd " + q + " && '" + cliPath() + "' " + args + " >" + q + "/out.txt 2>" + q + "/err.txt");
-    r.out = readText(cwd / "out.txt");
-    r.err = readText(cwd / "err.txt");
-    return r;
-}
 
 fs::path scanNetPly() { return sharedData() / "scannet-scene0000" / "scene0000_00.labels.ply"; }
 
@@ -397,7 +370,7 @@ TEST(CliImport, ScanNetSceneImportsAndInfoShowsTheGroundTruth)
     VDBPAINT_REQUIRE_DATA("scannet-scene0000/scene0000_00.labels.ply");
     TempDir tmp;
     const fs::path classes = sharedData() / "scannet-scene0000" / "nyu40-classes.txt";
-    const CliRun r = runCli(tmp.path, "import '" + scanNetPly().string() + "' -o scene.vdb --classes '" + classes.string() + "'");
+    const CliResult r = runCli(tmp.path, "import '" + scanNetPly().string() + "' -o scene.vdb --classes '" + classes.string() + "'");
     ASSERT_EQ(r.rc, 0) << r.err;
     const std::string last = r.lastLine();
     for (const char* part : {"imported 81369 points", "active voxels", "MiB", "gt-labelled voxels", "scene.vdb"})
@@ -406,7 +379,7 @@ TEST(CliImport, ScanNetSceneImportsAndInfoShowsTheGroundTruth)
     for (const auto& e : fs::directory_iterator(tmp.path))
         EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
 
-    const CliRun info = runCli(tmp.path, "info scene.vdb");
+    const CliResult info = runCli(tmp.path, "info scene.vdb");
     ASSERT_EQ(info.rc, 0) << info.err;
     for (const char* part : {"grid 'sdf'", "level set", "grid 'weight'", "grid 'color'", "grid 'gt_label'", "grid 'gt_instance'",
                              "voxel 0.02 m", "wall", "refrigerator"})
@@ -423,7 +396,7 @@ TEST(CliImport, ScanNetSceneImportsAndInfoShowsTheGroundTruth)
 TEST(CliImport, HelpListsOptionsAndDefaults)
 {
     TempDir tmp;
-    const CliRun r = runCli(tmp.path, "import --help");
+    const CliResult r = runCli(tmp.path, "import --help");
     ASSERT_EQ(r.rc, 0) << r.err;
     for (const char* part : {"SCAN", "--output", "--voxel", "0.02", "--trunc", "4 voxels", "--classes", "--viewpoint", "metres"})
         EXPECT_NE(r.out.find(part), std::string::npos) << part << " not in:\n" << r.out;
@@ -433,7 +406,7 @@ TEST(CliImport, BadFileFailsNamingItAndWritesNothing)
 {
     TempDir tmp;
     std::ofstream(tmp.path / "bad.ply") << "this is not a scan at all\n";
-    CliRun r = runCli(tmp.path, "import bad.ply -o scene.vdb");
+    CliResult r = runCli(tmp.path, "import bad.ply -o scene.vdb");
     EXPECT_EQ(r.rc, 1) << r.err;
     EXPECT_NE(r.err.find("bad.ply"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(tmp.path / "scene.vdb"));

@@ -1,0 +1,67 @@
+#pragma once
+// Running the vdbpaint CLI from tests: exit status, stdout and (capped) stderr.
+#include "TestData.h"
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+
+namespace vdbpaint::test {
+
+inline constexpr size_t kStderrCap = 64 * 1024;
+
+inline std::string readText(const std::filesystem::path& file)
+{
+    std::ifstream in(file, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+inline void writeText(const std::filesystem::path& file, const std::string& text)
+{
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    out << text;
+}
+
+inline std::string quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+struct CliResult {
+    int rc = -1;       ///< exit status; 141 when killed by SIGPIPE after stderr passed the cap
+    std::string out;   ///< all of stdout
+    std::string err;   ///< stderr, at most kStderrCap bytes
+    bool errCapped() const { return err.size() >= kStderrCap; }
+    std::string all() const { return out + err.substr(0, 2000); }
+    /// The last non-empty line of stdout.
+    std::string lastLine() const
+    {
+        std::istringstream in(out);
+        std::string last;
+        for (std::string line; std::getline(in, line);)
+            if (!line.empty()) last = line;
+        return last;
+    }
+};
+
+/// Runs `vdbpaint ARGS` in folder @a cwd; stdout and stderr land in files there (prefix @a tag).
+/// stderr goes through `head -c 64K`, which then closes the pipe: a runaway message kills the
+/// command with SIGPIPE instead of filling the disk. @a memoryLimitKiB > 0 runs it under ulimit -v.
+inline CliResult runCli(const std::filesystem::path& cwd, const std::string& args, const std::string& tag = "cli", long memoryLimitKiB = 0)
+{
+    const std::filesystem::path out = cwd / (tag + ".out.txt"), err = cwd / (tag + ".err.txt"), rc = cwd / (tag + ".rc.txt");
+    const std::string limit = memoryLimitKiB > 0 ? "ulimit -v " + std::to_string(memoryLimitKiB) + " && " : "";
+    const std::string cmd = "cd " + quote(cwd) + " && { " + limit + quote(cliPath()) + " " + args + " 2>&1 >" +
+                            quote(out) + "; echo $? >" + quote(rc) + "; } | head -c " + std::to_string(kStderrCap) +
+                            " >" + quote(err);
+    CliResult r;
+    if (run(cmd) != 0) {
+        ADD_FAILURE() << "shell failed: " << cmd;
+        return r;
+    }
+    r.rc = std::stoi(readText(rc));
+    r.out = readText(out);
+    r.err = readText(err);
+    return r;
+}
+
+} // namespace vdbpaint::test
