@@ -1,4 +1,5 @@
 #include "../fusion/AnalyticFrames.h"
+#include "../label/LabelFixtures.h"
 #include "../TestData.h"
 
 #include "vdbpaint/export/DccExport.h"
@@ -134,4 +135,26 @@ TEST(DccExport, GridsAreRegisteredTypesWithStandardNames)
     ASSERT_TRUE(meta->getMetadata<openvdb::StringMetadata>("creator"));
     EXPECT_NE(meta->metaValue<std::string>("creator").find("vdbpaint"), std::string::npos);
     EXPECT_TRUE(meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes"));
+}
+
+TEST(Surface, LabelledSceneGivesLabelledVertices)
+{
+    Scene scene = vdbpaint::test::twoColourPlane();
+    scene.label = scene.createLabelGrid("label");
+    for (auto it = scene.sdf->cbeginValueOn(); it; ++it)
+        scene.label->tree().setValueOn(it.getCoord(), it.getCoord().x() < 0 ? 1 : 2);
+    const TriangleMesh mesh = extractTriangleMesh(scene);
+    ASSERT_FALSE(mesh.points.empty());
+    ASSERT_EQ(mesh.labels.size(), mesh.points.size());
+    for (size_t i = 0; i < mesh.points.size(); ++i) {
+        if (mesh.points[i].x() < -0.02f) {
+            ASSERT_EQ(mesh.labels[i], 1) << i;
+        }
+        if (mesh.points[i].x() > 0.02f) {
+            ASSERT_EQ(mesh.labels[i], 2) << i;
+        }
+    }
+    // An unlabelled scene has no per-vertex labels.
+    scene.label.reset();
+    EXPECT_TRUE(extractTriangleMesh(scene).labels.empty());
 }

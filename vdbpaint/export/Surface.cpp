@@ -14,6 +14,8 @@
 #include <openvdb/util/Util.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <array>
 #include <cstring>
 #include <fstream>
 
@@ -93,6 +95,35 @@ TriangleMesh extractTriangleMesh(const Scene& scene, bool withColor)
             const openvdb::Vec3I& t = pool.triangle(i);
             mesh.triangles.emplace_back(t[0], t[2], t[1]);
         }
+    }
+
+    if (scene.label) {
+        // The label of the nearest voxel; where that one has none, the most common label among
+        // the 8 voxels around the vertex (a vertex lies between voxels on both sides of the
+        // surface, and only some of them may carry labels).
+        mesh.labels.resize(mesh.points.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+            const openvdb::Int32Grid::ConstAccessor acc = scene.label->getConstAccessor();
+            const openvdb::math::Transform& xform = scene.label->transform();
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const openvdb::Vec3d ijk = xform.worldToIndex(openvdb::Vec3d(mesh.points[i]));
+                int32_t label = acc.getValue(openvdb::Coord::round(ijk));
+                if (label == 0) {
+                    const openvdb::Coord base = openvdb::Coord::floor(ijk);
+                    std::array<int32_t, 8> around{};
+                    for (int c = 0; c < 8; ++c) around[c] = acc.getValue(base.offsetBy(c >> 2, (c >> 1) & 1, c & 1));
+                    int best = 0;
+                    for (int32_t candidate : around) {
+                        const int n = static_cast<int>(std::count(around.begin(), around.end(), candidate));
+                        if (candidate != 0 && n > best) {
+                            best = n;
+                            label = candidate;
+                        }
+                    }
+                }
+                mesh.labels[i] = label;
+            }
+        });
     }
 
     if (!withColor) return mesh;
