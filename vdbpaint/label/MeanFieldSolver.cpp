@@ -167,9 +167,13 @@ void MeanFieldSolver::refresh()
     });
     // Topology of Q follows the band: new voxels start empty (their first step sets them from the
     // unary), voxels that left the band are switched off.
-    std::vector<QLeaf*> changed;
+    // Boxes, not leaf pointers: pruneInactive below deletes leaves that emptied.
+    std::vector<openvdb::CoordBBox> changed;
     for (auto it = qTree.beginLeaf(); it; ++it)
-        if (!scene.sdf->tree().probeConstLeaf(it->origin())) it->setValuesOff();
+        if (!scene.sdf->tree().probeConstLeaf(it->origin())) {
+            it->setValuesOff();
+            changed.push_back(it->getNodeBoundingBox());
+        }
     for (size_t i = 0; i < sdfLeaves.leafCount(); ++i) {
         if (bandMasks[i].isOff() && !qTree.probeConstLeaf(sdfLeaves.leaf(i).origin())) continue;
         QLeaf* q = qTree.touchLeaf(sdfLeaves.leaf(i).origin());
@@ -177,7 +181,7 @@ void MeanFieldSolver::refresh()
         const LeafMask leaving = q->getValueMask() & !bandMasks[i], entering = bandMasks[i] & !q->getValueMask();
         for (auto off = leaving.beginOn(); off; ++off) q->setValueOff(off.pos(), 0);
         for (auto on = entering.beginOn(); on; ++on) q->setValueOn(on.pos(), 0);
-        changed.push_back(q);
+        changed.push_back(q->getNodeBoundingBox());
     }
     openvdb::tools::pruneInactive(qTree);
 
@@ -209,7 +213,7 @@ void MeanFieldSolver::refresh()
         mLeafIndex.emplace(it->origin(), static_cast<int32_t>(mLeaves.size()));
         mLeaves.push_back(leaf);
     }
-    for (QLeaf* q : changed) markDirty(q->getNodeBoundingBox());
+    for (const openvdb::CoordBBox& box : changed) markDirty(box);
 }
 
 void MeanFieldSolver::addUnarySource(std::shared_ptr<const UnarySource> source)
