@@ -96,10 +96,11 @@ std::vector<Eigen::Vector3d> spreadSurfacePoints(const Scene& scene, int count)
     return points;
 }
 
-MeanFieldParams paramsFor(MeanFieldMethod method)
+MeanFieldParams paramsFor(MeanFieldMethod method, int fastStencilSize = MeanFieldParams{}.fastStencilSize)
 {
     MeanFieldParams p;
     p.method = method;
+    p.fastStencilSize = fastStencilSize;
     p.confidence = 2.0; // no confidence skipping: every scheduled voxel is updated
     return p;
 }
@@ -167,7 +168,7 @@ void BM_MeanFieldFullIteration(benchmark::State& state, MeanFieldMethod method)
     const Prepared& base = prepared(); // before limiting the threads: converges once, at full width
     const tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(state.range(0)));
     Scene scene = workingCopy(base.scene);
-    MeanFieldSolver solver(scene, paramsFor(method));
+    MeanFieldSolver solver(scene, method == MeanFieldMethod::Fast ? paramsFor(method, static_cast<int>(state.range(1))) : paramsFor(method));
     const openvdb::CoordBBox bounds = scene.labelQ->evalActiveVoxelBoundingBox();
     size_t updated = 0;
     double ms = 0.0;
@@ -226,7 +227,9 @@ void BM_MeanFieldLocalStroke(benchmark::State& state, MeanFieldMethod method)
     state.counters["voxels_per_update"] = benchmark::Counter(double(updated), benchmark::Counter::kAvgIterations);
 }
 
-BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, fast, MeanFieldMethod::Fast)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
+// Fast: (threads, stencil offsets); 24 is the default, 48 and 72 trade speed for agreement.
+BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, fast, MeanFieldMethod::Fast)->ArgNames({"threads", "stencil"})
+    ->Args({1, 24})->Args({2, 24})->Args({2, 48})->Args({2, 72})->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(3)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, reference, MeanFieldMethod::Reference)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);

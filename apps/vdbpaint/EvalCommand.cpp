@@ -33,7 +33,7 @@ openvdb::Int32Grid::Ptr int32Grid(const openvdb::GridPtrVec& grids, const std::s
 void addEvalCommand(CLI::App& app)
 {
     struct Args {
-        std::string file, grid = "label", gt = "gt_label";
+        std::string file, grid = "label", gt = "gt_label", gtFile;
     };
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand("eval", "Score a label grid against ground truth: accuracy, class-average accuracy, "
@@ -41,13 +41,16 @@ void addEvalCommand(CLI::App& app)
     cmd->add_option("SCENE", args->file, "A .vdb file holding both grids")->required();
     cmd->add_option("--grid", args->grid, "The predicted labels (any Int32 grid)")->capture_default_str();
     cmd->add_option("--gt", args->gt, "The ground-truth labels (any Int32 grid; 0 = not evaluated)")->capture_default_str();
+    cmd->add_option("--gt-file", args->gtFile,
+                    "Read the --gt grid from this volume instead (e.g. compare two solvers' labels: --gt label --gt-file other.vdb)");
     cmd->callback([args] {
         openvdb::MetaMap::Ptr meta;
         const openvdb::GridPtrVecPtr grids = readVdb(args->file, &meta);
         const openvdb::Int32Grid::Ptr predicted = int32Grid(*grids, args->grid, args->file);
-        const openvdb::Int32Grid::Ptr truth = int32Grid(*grids, args->gt, args->file);
+        const std::string& gtFile = args->gtFile.empty() ? args->file : args->gtFile;
+        const openvdb::Int32Grid::Ptr truth = int32Grid(args->gtFile.empty() ? *grids : *readVdb(gtFile), args->gt, gtFile);
         if (predicted->transform() != truth->transform())
-            throw InputError(fmt::format("{}: grids '{}' and '{}' have different transforms", args->file, args->grid, args->gt));
+            throw InputError(fmt::format("{}: grids '{}' and '{}' ({}) have different transforms", args->file, args->grid, args->gt, gtFile));
         ClassTable classes;
         if (auto text = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
             std::istringstream in(text->value());

@@ -47,8 +47,8 @@ LabelScores labelWithDabs(Scene& scene, int pointsPerDab, MeanFieldMethod method
 TEST(ScanNetLabel, DabsOnEveryInstancePropagateToTheObjects)
 {
     VDBPAINT_REQUIRE_DATA(kScan);
-    // The issue's targets are 0.78 and 0.85; measured 0.801 and 0.846 (README "Figures").
-    for (const auto& [pointsPerDab, required] : {std::pair{200, 0.78}, std::pair{100, 0.84}}) {
+    // The issue's targets; measured 0.806 and 0.856 (README "Figures").
+    for (const auto& [pointsPerDab, required] : {std::pair{200, 0.78}, std::pair{100, 0.85}}) {
         Scene scene = importScanNet();
         size_t painted = 0;
         const LabelScores scores = labelWithDabs(scene, pointsPerDab, MeanFieldMethod::Fast, &painted);
@@ -71,8 +71,9 @@ TEST(ScanNetLabel, FastSolverAgreesWithTheReference)
     for (auto it = reference.gtLabel->cbeginValueOn(); it; ++it, ++total)
         agree += fast.label->tree().getValue(it.getCoord()) == reference.label->tree().getValue(it.getCoord());
     std::printf("fast vs reference: %.4f of band voxels, %.4f of point voxels agree\n", band.overallAccuracy, double(agree) / total);
-    // The issue asks for >= 0.98; measured 0.933 / 0.925 (README "Figures"): the sampled stencil
-    // moves boundaries between classes by a voxel or two. Guarded here at the measured level.
+    // The issue asks for >= 0.98; measured 0.934 of band voxels with the default 24 offsets
+    // (README "Figures": 0.947 with 48, 0.970 with 72): the sampled stencil moves boundaries
+    // between classes by a voxel or two. Guarded here at the measured level.
     EXPECT_GE(band.overallAccuracy, 0.92);
     EXPECT_GE(double(agree) / total, 0.92);
 }

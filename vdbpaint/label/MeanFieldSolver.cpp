@@ -26,6 +26,10 @@ struct MeanFieldSolver::BandLeaf {
     QLeaf* q = nullptr;
     const Vec3Leaf* color = nullptr;
     const Vec3Leaf* normal = nullptr;
+    /// Cached pairwise weights: for the k-th band voxel of the leaf (in offset order), the stencil
+    /// offsets' encoded lambda_ij at [k * stencil size, (k + 1) * stencil size).
+    std::vector<uint8_t> edges;
+    int bandCount = 0;
     bool pending = true; ///< its inputs changed since it was last computed
     bool dirty = true;   ///< edited or new: no confidence skipping
 };
@@ -73,22 +77,28 @@ private:
 };
 const NegExpTable negExp;
 
-/// What a voxel's update reads of one neighbouring leaf.
+/// What the weight cache reads of one neighbouring leaf.
 struct NeighbourLeaf {
-    const int64_t* q = nullptr; ///< null: no band leaf there
-    const LeafMask* band = nullptr;
+    const LeafMask* band = nullptr; ///< null: no band leaf there
     const openvdb::Vec3f* color = nullptr;
     const openvdb::Vec3f* normal = nullptr;
 };
 
+/// lambda_ij in 8 bits: 0 = no band neighbour, else 1 + round(254 lambda / lambda_max).
+inline uint8_t encodeEdge(float lambda, float lambdaMax)
+{
+    const float unit = lambdaMax > 0.0f ? std::min(lambda / lambdaMax, 1.0f) : 0.0f;
+    return static_cast<uint8_t>(1 + static_cast<int>(unit * 254.0f + 0.5f));
+}
+
 struct Candidate {
-    float first;    ///< energy: message - unary cost
+    float first;    ///< energy: message - unary cost (then its exp relative to the best)
     uint8_t second; ///< class id
 };
 
 /// Per-thread scratch: a dense accumulator over class ids and the list of ids it touched.
 struct Scratch {
-    std::array<float, kNumClassIds> message{};
+    std::array<int32_t, kNumClassIds> message{}; ///< sum of (encoded lambda - 1) * quanta
     std::array<bool, kNumClassIds> isTouched{};
     std::array<uint8_t, kNumClassIds> touched{};
     std::array<UnaryCosts, kLeafVoxels> unary{};
@@ -139,8 +149,75 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
         mStencil.insert(mStencil.end(), rest.begin(), rest.end());
     }
     if (mStencil.empty()) throw InputError("mean-field radius gives an empty neighbourhood");
+    // In memory order of the neighbours (x-major leaf offsets): the messages are integer sums, so
+    // the order changes nothing but the cache behaviour.
+    std::sort(mStencil.begin(), mStencil.end(),
+              [](const Offset& a, const Offset& b) { return std::tie(a.dx, a.dy, a.dz) < std::tie(b.dx, b.dy, b.dz); });
     mReachLeaves = (reach + internal::kLeafDim - 1) / internal::kLeafDim;
+    const int width = 2 * mReachLeaves + 1;
+    for (int n = 0; n < internal::kLeafVoxels; ++n)
+        for (const Offset& o : mStencil) {
+            const int nx = (n >> 6) + o.dx, ny = ((n >> 3) & 7) + o.dy, nz = (n & 7) + o.dz;
+            const int table = (((nx >> 3) + mReachLeaves) * width + (ny >> 3) + mReachLeaves) * width + (nz >> 3) + mReachLeaves;
+            mHops.push_back(uint32_t(table) << 16 | uint32_t(internal::leafOffset(nx & 7, ny & 7, nz & 7)));
+        }
+    mLambdaMax = static_cast<float>(params.thetaP + params.thetaA + params.thetaN);
     refresh();
+}
+
+template<typename Visit>
+void MeanFieldSolver::forEachNeighbourLeaf(const openvdb::Coord& origin, Visit&& visit) const
+{
+    const int width = 2 * mReachLeaves + 1, leafDim = internal::kLeafDim;
+    for (int i = 0; i < width; ++i)
+        for (int j = 0; j < width; ++j)
+            for (int k = 0; k < width; ++k) {
+                const openvdb::Coord o = origin + openvdb::Coord((i - mReachLeaves) * leafDim, (j - mReachLeaves) * leafDim, (k - mReachLeaves) * leafDim);
+                auto it = mLeafIndex.find(o);
+                if (it == mLeafIndex.end()) continue;
+                const BandLeaf& b = mLeaves[it->second];
+                if (b.color && b.normal) visit((i * width + j) * width + k, b);
+            }
+}
+
+void MeanFieldSolver::buildEdges()
+{
+    using namespace internal;
+    const float kA = static_cast<float>(1.0 / (2 * mParams.sigmaA * mParams.sigmaA));
+    const float kN = static_cast<float>(1.0 / (2 * mParams.sigmaN * mParams.sigmaN));
+    const float thetaP = static_cast<float>(mParams.thetaP), thetaA = static_cast<float>(mParams.thetaA),
+                thetaN = static_cast<float>(mParams.thetaN);
+    const size_t stencil = mStencil.size();
+    const int width = 2 * mReachLeaves + 1;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, mLeaves.size()), [&](const tbb::blocked_range<size_t>& range) {
+        std::vector<NeighbourLeaf> table(size_t(width) * width * width);
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+            BandLeaf& leaf = mLeaves[i];
+            const LeafMask& band = leaf.q->getValueMask();
+            leaf.bandCount = static_cast<int>(band.countOn());
+            leaf.edges.clear();
+            if (!leaf.color || !leaf.normal) continue;
+            std::fill(table.begin(), table.end(), NeighbourLeaf{});
+            forEachNeighbourLeaf(leaf.q->origin(), [&](int t, const BandLeaf& b) {
+                table[t] = {&b.q->getValueMask(), b.color->buffer().data(), b.normal->buffer().data()};
+            });
+            leaf.edges.assign(size_t(leaf.bandCount) * stencil, 0);
+            uint8_t* edge = leaf.edges.data();
+            for (auto it = band.beginOn(); it; ++it, edge += stencil) {
+                const int n = static_cast<int>(it.pos());
+                const openvdb::Vec3f ci = leaf.color->getValue(n), ni = leaf.normal->getValue(n);
+                const uint32_t* hop = &mHops[size_t(n) * stencil];
+                for (size_t o = 0; o < stencil; ++o) {
+                    const NeighbourLeaf& nb = table[hop[o] >> 16];
+                    const int m = static_cast<int>(hop[o] & 0xFFFF);
+                    if (!nb.band || !nb.band->isOn(m)) continue;
+                    const float lambda = thetaP * mStencil[o].positionKernel + thetaA * negExp(kA * (ci - nb.color[m]).lengthSqr()) +
+                                         thetaN * negExp(kN * (ni - nb.normal[m]).lengthSqr());
+                    edge[o] = encodeEdge(lambda, mLambdaMax);
+                }
+            }
+        }
+    });
 }
 
 MeanFieldSolver::~MeanFieldSolver() = default;
@@ -213,6 +290,7 @@ void MeanFieldSolver::refresh()
         mLeafIndex.emplace(it->origin(), static_cast<int32_t>(mLeaves.size()));
         mLeaves.push_back(leaf);
     }
+    buildEdges();
     for (const openvdb::CoordBBox& box : changed) markDirty(box);
 }
 
@@ -261,6 +339,8 @@ void MeanFieldSolver::forgetClasses(const std::vector<int>& classes)
 
 size_t MeanFieldSolver::bandVoxelCount() const { return mScene.labelQ->activeVoxelCount(); }
 
+double MeanFieldSolver::edgeBytesPerVoxel() const { return static_cast<double>(mStencil.size()); }
+
 double MeanFieldSolver::qBytesPerVoxel() const
 {
     const double n = static_cast<double>(std::max<openvdb::Index64>(1, mScene.labelQ->activeVoxelCount()));
@@ -284,10 +364,8 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     if (scheduled.empty()) return stats;
 
     const int width = 2 * mReachLeaves + 1;
-    const float kA = static_cast<float>(1.0 / (2 * mParams.sigmaA * mParams.sigmaA));
-    const float kN = static_cast<float>(1.0 / (2 * mParams.sigmaN * mParams.sigmaN));
-    const float thetaP = static_cast<float>(mParams.thetaP), thetaA = static_cast<float>(mParams.thetaA),
-                thetaN = static_cast<float>(mParams.thetaN);
+    const size_t stencil = mStencil.size();
+    const float messageUnit = mLambdaMax / (254.0f * 255.0f); // encoded lambda x quanta -> lambda x probability
     const float thetaBg = static_cast<float>(mParams.thetaBackground);
     const int numClasses = static_cast<int>(mScene.classes.size());
     const int quantumConfident = static_cast<int>(std::ceil(mParams.confidence * 255.0));
@@ -298,42 +376,44 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     std::vector<int> leafMaxChange(scheduled.size(), 0);
     tbb::enumerable_thread_specific<Scratch> scratchPool;
 
-    // Gauss-Seidel by leaf colour: leaves whose coordinates agree modulo (reach + 1) cannot see
-    // each other, so each colour's leaves are updated in place, in parallel, without races and in
-    // a fixed order (deterministic); voxels within a leaf are swept in place too, alternately
-    // forwards and backwards. Labels then travel across a leaf per sweep instead of one radius
-    // per Jacobi iteration.
-    const int period = mReachLeaves + 1;
-    std::vector<std::vector<size_t>> phases(size_t(period) * period * period);
+    // Gauss-Seidel by blocks of leaves: the scheduled leaves are grouped into blocks of
+    // blockLeaves^3 leaves, and each block is swept by one task, leaf after leaf and voxel after
+    // voxel, in place (alternately forwards and backwards). Blocks whose coordinates agree modulo 2
+    // are at least blockLeaves >= reach leaves apart and cannot see each other, so the 8 block
+    // colours run one after another, each colour's blocks in parallel: no races, the same result
+    // for any thread count. Labels travel across a whole block per sweep (a Jacobi iteration moved
+    // them one voxel), and a block's neighbourhood stays in cache while it is swept.
+    const int blockLeaves = std::max(4, mReachLeaves);
+    const auto floorDiv = [](int v, int d) { return v >= 0 ? v / d : -((-v + d - 1) / d); };
+    std::vector<std::pair<openvdb::Coord, size_t>> keyed; // (block, index in scheduled)
+    keyed.reserve(scheduled.size());
     for (size_t s = 0; s < scheduled.size(); ++s) {
         const openvdb::Coord o = mLeaves[scheduled[s]].q->origin();
-        const auto mod = [&](int v) { return ((v >> 3) % period + period) % period; };
-        phases[(mod(o.x()) * period + mod(o.y())) * period + mod(o.z())].push_back(s);
+        keyed.emplace_back(openvdb::Coord(floorDiv(o.x() >> 3, blockLeaves), floorDiv(o.y() >> 3, blockLeaves), floorDiv(o.z() >> 3, blockLeaves)), s);
+    }
+    const auto colourOf = [](const openvdb::Coord& b) { return (b.x() & 1) << 2 | (b.y() & 1) << 1 | (b.z() & 1); };
+    std::sort(keyed.begin(), keyed.end(), [&](const auto& a, const auto& b) {
+        const int ca = colourOf(a.first), cb = colourOf(b.first);
+        if (ca != cb) return ca < cb;
+        return a.first != b.first ? a.first < b.first : a.second < b.second;
+    });
+    std::array<std::vector<std::pair<size_t, size_t>>, 8> blocks; // per colour: [begin, end) into keyed
+    for (size_t i = 0; i < keyed.size();) {
+        size_t j = i + 1;
+        while (j < keyed.size() && keyed[j].first == keyed[i].first) ++j;
+        blocks[colourOf(keyed[i].first)].emplace_back(i, j);
+        i = j;
     }
     const bool backwards = (mSweeps++ & 1) != 0;
-    const auto updateLeaves = [&](const std::vector<size_t>& phase, const tbb::blocked_range<size_t>& range) {
+    const auto updateBlock = [&](size_t begin, size_t end) {
         Scratch& scratch = scratchPool.local();
-        std::vector<NeighbourLeaf> table(size_t(width) * width * width);
-        for (size_t r = range.begin(); r < range.end(); ++r) {
-            const size_t s = phase[r];
+        std::vector<const int64_t*> table(size_t(width) * width * width);
+        for (size_t r = begin; r < end; ++r) {
+            const size_t s = keyed[backwards ? begin + end - 1 - r : r].second;
             const BandLeaf& leaf = mLeaves[scheduled[s]];
             const openvdb::Coord origin = leaf.q->origin();
-            for (int i = 0; i < width; ++i)
-                for (int j = 0; j < width; ++j)
-                    for (int k = 0; k < width; ++k) {
-                        const openvdb::Coord o = origin + openvdb::Coord((i - mReachLeaves) * kLeafDim, (j - mReachLeaves) * kLeafDim, (k - mReachLeaves) * kLeafDim);
-                        NeighbourLeaf& n = table[(i * width + j) * width + k];
-                        n = NeighbourLeaf{};
-                        auto it = mLeafIndex.find(o);
-                        if (it == mLeafIndex.end()) continue;
-                        const BandLeaf& b = mLeaves[it->second];
-                        if (!b.color || !b.normal) continue;
-                        n.q = b.q->buffer().data();
-                        n.band = &b.q->getValueMask();
-                        n.color = b.color->buffer().data();
-                        n.normal = b.normal->buffer().data();
-                    }
-            const NeighbourLeaf& self = table[(mReachLeaves * width + mReachLeaves) * width + mReachLeaves];
+            std::fill(table.begin(), table.end(), nullptr);
+            forEachNeighbourLeaf(origin, [&](int t, const BandLeaf& b) { table[t] = b.q->buffer().data(); });
 
             // Unaries: eq. (5) everywhere, then the sources in order.
             LeafMask covered;
@@ -351,44 +431,41 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
             size_t updated = 0, labelChanges = 0;
             int maxChange = 0;
             bool changed = false;
+            int rank = backwards ? leaf.bandCount - 1 : 0; // of the voxel among the leaf's band voxels
             for (int step = 0; step < kLeafVoxels; ++step) {
                 const int n = backwards ? kLeafVoxels - 1 - step : step;
                 if (!band.isOn(n)) continue;
+                const int k = backwards ? rank-- : rank++;
                 const ClassDistribution before = ClassDistribution::unpack(q[n]);
                 int64_t result;
                 if (user && user->isValueOn(n) && user->getValue(n) > 0) {
                     result = ClassDistribution::certain(user->getValue(n)); // eq. (6): clamped
                 } else if (!leaf.dirty && before.quanta[0] >= quantumConfident) {
                     continue; // adaptive scheduling: confident voxels are left alone
-                } else if (!self.q) {
+                } else if (leaf.edges.empty()) {
                     continue;
                 } else {
                     ++updated;
-                    const int x = n >> 6, y = (n >> 3) & 7, z = n & 7;
-                    const openvdb::Vec3f ci = self.color[n], ni = self.normal[n];
+                    const uint8_t* edge = leaf.edges.data() + size_t(k) * stencil;
+                    const uint32_t* hop = mHops.data() + size_t(n) * stencil;
                     int touchedCount = 0, inBand = 0;
-                    for (const Offset& o : mStencil) {
-                        const int nx = x + o.dx, ny = y + o.dy, nz = z + o.dz;
-                        const NeighbourLeaf& nb = table[(((nx >> 3) + mReachLeaves) * width + (ny >> 3) + mReachLeaves) * width +
-                                                        (nz >> 3) + mReachLeaves];
-                        if (!nb.q) continue;
-                        const int m = leafOffset(nx & 7, ny & 7, nz & 7);
-                        if (!nb.band->isOn(m)) continue;
+                    for (size_t o = 0; o < stencil; ++o) {
+                        if (!edge[o]) continue;
                         ++inBand;
-                        const int64_t packed = nb.q[m];
+                        uint64_t bits = static_cast<uint64_t>(table[hop[o] >> 16][hop[o] & 0xFFFF]);
                         // Empty or background-only neighbours carry no pairwise support.
-                        if ((static_cast<uint64_t>(packed) & kClassBytes) == 0) continue;
-                        const float lambda = thetaP * o.positionKernel + thetaA * negExp(kA * (ci - nb.color[m]).lengthSqr()) +
-                                             thetaN * negExp(kN * (ni - nb.normal[m]).lengthSqr());
-                        const ClassDistribution q = ClassDistribution::unpack(packed);
-                        for (int slot = 0; slot < ClassDistribution::kSlots && q.quanta[slot]; ++slot) {
-                            const uint8_t id = q.classes[slot];
+                        if ((bits & kClassBytes) == 0) continue;
+                        const int32_t lambda = edge[o] - 1;
+                        for (int slot = 0; slot < ClassDistribution::kSlots; ++slot, bits >>= 16) {
+                            const int32_t quanta = static_cast<int32_t>((bits >> 8) & 0xFF);
+                            if (!quanta) break;
+                            const uint8_t id = static_cast<uint8_t>(bits);
                             if (id == 0) continue; // background gives no pairwise support (see header)
                             if (!scratch.isTouched[id]) {
                                 scratch.isTouched[id] = true;
                                 scratch.touched[touchedCount++] = id;
                             }
-                            scratch.message[id] += lambda * q.probability(slot);
+                            scratch.message[id] += lambda * quanta;
                         }
                     }
                     // Candidates: classes with a message, and the classes the unary lists.
@@ -398,15 +475,15 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                             scratch.isTouched[u.classes[c]] = true;
                             scratch.touched[touchedCount++] = u.classes[c];
                         }
-                    const float invN = 1.0f / static_cast<float>(std::max(inBand, 1));
+                    const float scale = messageUnit / static_cast<float>(std::max(inBand, 1));
                     Candidate* const energy = scratch.energy.data();
                     for (int c = 0; c < touchedCount; ++c) {
                         const uint8_t id = scratch.touched[c];
                         float cost = u.otherCost;
                         for (int k = 0; k < u.count; ++k)
                             if (u.classes[k] == id) cost = u.costs[k];
-                        energy[c] = {scratch.message[id] * invN - cost, id};
-                        scratch.message[id] = 0.0f;
+                        energy[c] = {static_cast<float>(scratch.message[id]) * scale - cost, id};
+                        scratch.message[id] = 0;
                         scratch.isTouched[id] = false;
                     }
                     // Z over every class of the table: the unlisted ones sit at -otherCost.
@@ -414,13 +491,14 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                     std::partial_sort(energy, energy + top, energy + touchedCount,
                                       [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
                     const float best = touchedCount ? std::max(energy[0].first, -u.otherCost) : -u.otherCost;
-                    float sum = static_cast<float>(std::max(0, numClasses - touchedCount)) * std::exp(-u.otherCost - best);
-                    for (int c = 0; c < touchedCount; ++c) sum += std::exp(energy[c].first - best);
+                    const float unlisted = std::exp(-u.otherCost - best);
+                    float sum = static_cast<float>(std::max(0, numClasses - touchedCount)) * unlisted;
+                    for (int c = 0; c < touchedCount; ++c) sum += (energy[c].first = std::exp(energy[c].first - best)); // now e^(E - best)
                     ClassDistribution d;
                     int slots = 0;
                     for (int c = 0; c < top; ++c) {
-                        if (!(energy[c].first > -u.otherCost)) break; // no better than an unlisted class
-                        const int quanta = static_cast<int>(255.0f * std::exp(energy[c].first - best) / sum + 0.5f);
+                        if (!(energy[c].first > unlisted)) break; // no better than an unlisted class
+                        const int quanta = static_cast<int>(255.0f * energy[c].first / sum + 0.5f);
                         if (quanta <= 0) break;
                         d.classes[slots] = energy[c].second;
                         d.quanta[slots++] = static_cast<uint8_t>(std::min(quanta, 255));
@@ -441,9 +519,10 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
             leafMaxChange[s] = maxChange;
         }
     };
-    for (const std::vector<size_t>& phase : phases)
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, phase.size()),
-                          [&](const tbb::blocked_range<size_t>& range) { updateLeaves(phase, range); });
+    for (const auto& colour : blocks)
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, colour.size()), [&](const tbb::blocked_range<size_t>& range) {
+            for (size_t b = range.begin(); b < range.end(); ++b) updateBlock(colour[b].first, colour[b].second);
+        });
 
     // A leaf that changed makes its neighbourhood pending.
     for (size_t s = 0; s < scheduled.size(); ++s) {

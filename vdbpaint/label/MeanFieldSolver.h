@@ -35,7 +35,11 @@
 /// one a fixed sample of @c fastStencilSize offsets: the 6 face neighbours and a pseudo-random
 /// (fixed seed) subset of the rest, so its average estimates the full one. (A regular lattice of
 /// every s-th voxel was tried first: it splits the band into s^3 sub-grids that never exchange
-/// labels.)
+/// labels.) lambda_ij depends on positions, colours and normals only, so refresh() computes it
+/// once per voxel and stencil offset and caches it in 8 bits (1 + round(254 lambda / lambda_max);
+/// 0 = no band neighbour there): an iteration then reads one byte per neighbour instead of its
+/// colour and normal and two kernel evaluations. The cache costs one byte per stencil offset per
+/// band voxel (24 B fast, 122 B reference at the defaults), solver memory only, never saved.
 ///
 /// Dynamics (section 5.2). Q lives in scene.labelQ (ClassDistribution packing) and persists
 /// between calls and sessions. A step is one sequential (Gauss-Seidel) sweep, as in classic
@@ -114,6 +118,8 @@ public:
     size_t stencilSize() const { return mStencil.size(); }
     /// Bytes per band voxel of Q (scene.labelQ).
     double qBytesPerVoxel() const;
+    /// Bytes per band voxel of the solver's cache of pairwise weights (one byte per stencil offset).
+    double edgeBytesPerVoxel() const;
     const MeanFieldParams& params() const { return mParams; }
 
 private:
@@ -123,10 +129,19 @@ private:
     };
     struct BandLeaf;
     MeanFieldStepStats run(const openvdb::CoordBBox* region);
+    /// Calls visit(tableIndex, bandLeaf) for the band leaves (with colours and normals) within reach
+    /// of the leaf at @a origin; tableIndex numbers the (2 reach + 1)^3 leaf positions, centre = itself.
+    template<typename Visit>
+    void forEachNeighbourLeaf(const openvdb::Coord& origin, Visit&& visit) const;
+    /// Recomputes every band voxel's cached lambda_ij (see BandLeaf::edges).
+    void buildEdges();
 
     Scene& mScene;
     MeanFieldParams mParams;
     std::vector<Offset> mStencil;
+    /// Per (leaf offset n, stencil offset o): (neighbour-leaf table index << 16) | offset in that leaf.
+    std::vector<uint32_t> mHops;
+    float mLambdaMax = 0.0f; ///< theta_p + theta_a + theta_n: the largest possible lambda_ij
     int mReachLeaves = 1; ///< neighbour leaves within reach along each axis
     uint64_t mSweeps = 0; ///< steps run; odd steps sweep voxels backwards
     openvdb::Vec3fGrid::Ptr mNormals;
