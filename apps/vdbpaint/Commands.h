@@ -20,6 +20,8 @@ void addImportCommand(CLI::App& app);
 void addLabelCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
 void addSimulateStrokesCommand(CLI::App& app);
+void addTrainCommand(CLI::App& app);
+void addPredictCommand(CLI::App& app);
 
 /// --solver (into @a method), --radius, --theta-*, --sigma-*, --theta-bg, --confidence
 /// (defined in LabelCommand.cpp; the predict command shares them).

@@ -25,6 +25,8 @@ int main(int argc, char** argv)
     vdbpaint::cli::addLabelCommand(app);
     vdbpaint::cli::addEvalCommand(app);
     vdbpaint::cli::addSimulateStrokesCommand(app);
+    vdbpaint::cli::addTrainCommand(app);
+    vdbpaint::cli::addPredictCommand(app);
     app.parse_complete_callback([&] { spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info); });
     // Messages (progress, warnings) go to stderr, so stdout carries only results.
     spdlog::set_default_logger(spdlog::stderr_color_mt("vdbpaint"));

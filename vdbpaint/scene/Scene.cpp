@@ -44,7 +44,7 @@ Scene::Scene(double voxelSize, double truncation)
 openvdb::Index64 Scene::memoryBytes() const
 {
     openvdb::Index64 bytes = sdf->memUsage() + weight->memUsage() + color->memUsage();
-    for (const auto& g : {label, userLabel, gtLabel, gtInstance})
+    for (const auto& g : {label, userLabel, gtLabel, gtInstance, forestLabel})
         if (g) bytes += g->memUsage();
     if (labelQ) bytes += labelQ->memUsage();
     return bytes;
@@ -119,7 +119,7 @@ void Scene::save(const std::filesystem::path& file) const
     meta.insertMeta("vdbpaint_truncation", openvdb::DoubleMetadata(mTruncation));
     meta.insertMeta("vdbpaint_classes", openvdb::StringMetadata(classes.toText()));
     openvdb::GridPtrVec grids{sdf, weight, color};
-    for (const auto& g : {label, userLabel, gtLabel, gtInstance})
+    for (const auto& g : {label, userLabel, gtLabel, gtInstance, forestLabel})
         if (g) grids.push_back(g);
     if (labelQ) grids.push_back(labelQ);
     writeVdbAtomically(file, grids, meta);
@@ -131,7 +131,7 @@ Scene Scene::load(const std::filesystem::path& file)
     openvdb::GridPtrVecPtr grids = readVdb(file, &meta);
     openvdb::FloatGrid::Ptr sdf, weight;
     openvdb::Vec3fGrid::Ptr color;
-    openvdb::Int32Grid::Ptr label, userLabel, gtLabel, gtInstance;
+    openvdb::Int32Grid::Ptr label, userLabel, gtLabel, gtInstance, forestLabel;
     openvdb::Int64Grid::Ptr labelQ;
     for (auto& g : *grids) {
         if (g->getName() == "sdf") sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
@@ -141,6 +141,7 @@ Scene Scene::load(const std::filesystem::path& file)
         else if (g->getName() == "user_label") userLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
         else if (g->getName() == "gt_label") gtLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
         else if (g->getName() == "gt_instance") gtInstance = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+        else if (g->getName() == "forest_label") forestLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
         else if (g->getName() == "label_q") labelQ = openvdb::gridPtrCast<openvdb::Int64Grid>(g);
     }
     if (!sdf) throw InputError(fmt::format("{}: not a vdbpaint scene (no float grid named 'sdf')", file.string()));
@@ -166,6 +167,7 @@ Scene Scene::load(const std::filesystem::path& file)
     scene.userLabel = userLabel;
     scene.gtLabel = gtLabel;
     scene.gtInstance = gtInstance;
+    scene.forestLabel = forestLabel;
     scene.labelQ = labelQ;
     if (auto m = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
         std::istringstream text(m->value());
@@ -173,7 +175,7 @@ Scene Scene::load(const std::filesystem::path& file)
     }
     scene.weight->setTransform(scene.mTransform);
     scene.color->setTransform(scene.mTransform);
-    for (const auto& g : {scene.label, scene.userLabel, scene.gtLabel, scene.gtInstance})
+    for (const auto& g : {scene.label, scene.userLabel, scene.gtLabel, scene.gtInstance, scene.forestLabel})
         if (g) g->setTransform(scene.mTransform);
     if (scene.labelQ) scene.labelQ->setTransform(scene.mTransform);
     return scene;

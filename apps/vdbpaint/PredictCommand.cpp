@@ -1,0 +1,79 @@
+#include "Commands.h"
+#include "Progress.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/Labeling.h"
+#include "vdbpaint/learn/ForestFile.h"
+#include "vdbpaint/learn/ForestPrediction.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+#include <optional>
+
+namespace vdbpaint::cli {
+
+std::optional<Eigen::Vector3f> upOption(const std::string& text); // TrainCommand.cpp
+
+void addPredictCommand(CLI::App& app)
+{
+    struct Args {
+        std::string input, output, model, classes, up, method = "fast";
+        int iterations = 200;
+        float gamma = 0.5f, unaryWeight = 1.0f;
+        bool noPrior = false;
+        MeanFieldParams params;
+    };
+    auto args = std::make_shared<Args>();
+    CLI::App* cmd = app.add_subcommand("predict", "Label a volume with a trained forest (eq. 9 unaries), then smooth with mean-field "
+                                                  "(writes forest_label, label, label_q)");
+    cmd->add_option("SCENE", args->input, "Volume from fuse or import (user labels in it are kept)")->required();
+    cmd->add_option("--model", args->model, "Forest file from vdbpaint train")->required();
+    cmd->add_option("-o,--output", args->output, "Output volume")->required();
+    cmd->add_option("--classes", args->classes, "Class table file; default: the scene's own");
+    cmd->add_option("--up", args->up, "World up vector x,y,z (default: estimated from the normals and the floor)");
+    cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations (0: forest only)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cmd->add_option("--gamma", args->gamma, "Eq. (14): weight of the previous Q against the forest's prediction, 0..1")
+        ->check(CLI::Range(0.0f, 1.0f))
+        ->capture_default_str();
+    cmd->add_option("--unary-weight", args->unaryWeight, "Scale of the forest unaries -log P_F (eq. 9 has 1)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_flag("--no-prior", args->noPrior,
+                  "Use the forest's class-balanced P_F as it is, without the class shares of its training labels");
+    addMeanFieldOptions(*cmd, args->params, args->method);
+    cmd->callback([args] {
+        Scene scene = Scene::load(args->input);
+        if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
+        const StreamingForest forest = loadForest(args->model);
+        if (scene.classes.size() < 2) throw InputError(fmt::format("{}: the scene has no classes; give --classes FILE", args->input));
+        const SceneFrame frame = estimateSceneFrame(scene, upOption(args->up));
+        const VoxelOrientedPatch features(scene, frame);
+        ForestPredictionStats stats;
+        const openvdb::Int64Grid::Ptr predictions = predictBand(scene, features, forest, &stats, args->noPrior ? std::vector<float>{} : forest.classPrior());
+        scene.forestLabel = predictionLabels(*predictions, scene);
+        fmt::print("forest: {} voxels in {:.2f} s, {:.2f} M voxels per second (features included)\n", stats.voxels, stats.seconds,
+                   stats.voxelsPerSecond() * 1e-6);
+        args->params.method = args->method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
+        MeanFieldSolver solver(scene, args->params);
+        blendPredictions(scene, *predictions, args->gamma);
+        solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(scene.classes.size()), args->unaryWeight));
+        if (args->iterations > 0) {
+            ProgressBar bar("mean-field");
+            const ConvergenceStats s = solveToConvergence(solver, args->iterations, [&](int i, const MeanFieldStepStats& step) {
+                bar.update(size_t(i), size_t(args->iterations), fmt::format("{} labels changed", step.changedLabels));
+            });
+            bar.finish();
+            fmt::print("mean-field: {} after {} iterations, {:.1f} ms per iteration (median)\n", s.converged ? "converged" : "stopped",
+                       s.iterations, s.msPerIteration);
+        }
+        solver.writeLabels();
+        scene.save(args->output);
+        fmt::print("wrote {} (forest_label, label, label_q)\n", args->output);
+    });
+}
+
+} // namespace vdbpaint::cli

@@ -1,0 +1,76 @@
+#include "Commands.h"
+#include "Progress.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/learn/ForestFile.h"
+#include "vdbpaint/learn/Training.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+
+namespace vdbpaint::cli {
+
+/// --up x,y,z: parsed, or nullopt (estimate it).
+std::optional<Eigen::Vector3f> upOption(const std::string& text)
+{
+    if (text.empty()) return std::nullopt;
+    return parseUpVector(text);
+}
+
+void addTrainCommand(CLI::App& app)
+{
+    struct Args {
+        std::vector<std::string> inputs;
+        std::string output, up;
+        TrainingParams params;
+    };
+    auto args = std::make_shared<Args>();
+    CLI::App* cmd = app.add_subcommand(
+        "train", "Train a streaming random forest on the labels of labelled volumes (VOP, normal-angle and height features)");
+    cmd->add_option("SCENES", args->inputs, "Labelled volumes (from label or predict); their 'label' grids are sampled")->required();
+    cmd->add_option("-o,--output", args->output, "Forest file to write")->required();
+    cmd->add_option("--trees", args->params.forest.trees, "Number of trees")->check(CLI::Range(1, 256))->capture_default_str();
+    cmd->add_option("--seed", args->params.forest.seed, "Seed of every random choice (runs are deterministic per seed)")->capture_default_str();
+    cmd->add_option("--up", args->up, "World up vector x,y,z (default: estimated from the normals and the floor)");
+    cmd->add_option("--epochs", args->params.epochs, "Forest updates; each draws --per-class voxels of every class")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_option("--per-class", args->params.perClass, "Voxels per class per volume per epoch (the paper: 1000)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_option("--depth", args->params.forest.maxDepth, "Maximum tree depth")->check(CLI::Range(0, 64))->capture_default_str();
+    cmd->add_option("--reservoir", args->params.forest.reservoirSize, "Samples kept per leaf (K)")->check(CLI::PositiveNumber)->capture_default_str();
+    cmd->callback([args] {
+        std::vector<Scene> scenes;
+        std::vector<SceneFrame> frames;
+        for (const std::string& file : args->inputs) {
+            scenes.push_back(Scene::load(file));
+            if (!scenes.back().label) throw InputError(fmt::format("{}: no 'label' grid to train on (run vdbpaint label first)", file));
+            frames.push_back(estimateSceneFrame(scenes.back(), upOption(args->up)));
+            const SceneFrame& f = frames.back();
+            spdlog::info("{}: up ({:.2f}, {:.2f}, {:.2f}) {}, floor at {:.3f} m", file, f.up.x(), f.up.y(), f.up.z(),
+                         f.upEstimated ? "estimated" : "given", f.floorHeight);
+        }
+        std::vector<const Scene*> pointers;
+        for (const Scene& s : scenes) pointers.push_back(&s);
+        ProgressBar bar("training");
+        TrainingReport report;
+        const auto start = std::chrono::steady_clock::now();
+        const StreamingForest forest = trainForest(pointers, frames, args->params, &report, [&](int epoch, int epochs) {
+            bar.update(size_t(epoch), size_t(epochs));
+        });
+        bar.finish();
+        saveForest(forest, args->output);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        fmt::print("trained {} trees on {} samples of {} classes in {:.1f} s: {} nodes, depth {}, {:.2f} ms per 5000 samples per tree; "
+                   "wrote {}\n",
+                   forest.params().trees, report.samples, report.classes, seconds, forest.nodeCount(), forest.depth(),
+                   report.msPer5000PerTree(forest.params().trees), args->output);
+    });
+}
+
+} // namespace vdbpaint::cli

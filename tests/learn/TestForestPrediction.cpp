@@ -1,0 +1,107 @@
+#include "../label/LabelFixtures.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/learn/ForestPrediction.h"
+#include "vdbpaint/learn/Training.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace vdbpaint;
+using namespace vdbpaint::test;
+
+namespace {
+
+/// The two-colour plane with every band voxel labelled by its half (1: x < 0, 2: x >= 0).
+Scene labelledPlane()
+{
+    Scene scene = twoColourPlane();
+    scene.label = scene.createLabelGrid("label");
+    for (auto it = scene.sdf->cbeginValueOn(); it; ++it) scene.label->tree().setValue(it.getCoord(), it.getCoord().x() < 0 ? 1 : 2);
+    return scene;
+}
+
+StreamingForest planeForest(const Scene& scene, TrainingReport* report = nullptr)
+{
+    TrainingParams params;
+    params.forest.trees = 4;
+    params.perClass = 300;
+    params.epochs = 10;
+    return trainForest({&scene}, {estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1))}, params, report);
+}
+
+} // namespace
+
+TEST(ForestPrediction, ForestTrainedOnPaintedColoursLabelsTheBand)
+{
+    const Scene scene = labelledPlane();
+    TrainingReport report;
+    const StreamingForest forest = planeForest(scene, &report);
+    EXPECT_EQ(report.classes, 2);
+    EXPECT_EQ(report.samples, size_t(10 * 2 * 300));
+    EXPECT_GT(forest.nodeCount(), 1u);
+
+    const VoxelOrientedPatch vop(scene, estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1)));
+    ForestPredictionStats stats;
+    const auto predictions = predictBand(scene, vop, forest, &stats);
+    EXPECT_EQ(stats.voxels, scene.sdf->activeVoxelCount()); // every voxel of the plane is in the band
+    const auto labels = predictionLabels(*predictions, scene);
+    EXPECT_EQ(labels->getName(), "forest_label");
+    size_t right = 0, total = 0;
+    for (auto it = labels->cbeginValueOn(); it; ++it, ++total) right += *it == scene.label->tree().getValue(it.getCoord());
+    EXPECT_GT(double(right) / total, 0.95) << right << " of " << total;
+}
+
+TEST(ForestPrediction, UserLabelledVoxelsAreNotPredicted)
+{
+    Scene scene = labelledPlane();
+    const StreamingForest forest = planeForest(scene);
+    scene.userLabel = scene.createLabelGrid("user_label");
+    scene.userLabel->tree().setValue(openvdb::Coord(5, 5, 0), 1);
+    const VoxelOrientedPatch vop(scene, estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1)));
+    const auto predictions = predictBand(scene, vop, forest);
+    EXPECT_FALSE(predictions->tree().isValueOn(openvdb::Coord(5, 5, 0)));
+    EXPECT_TRUE(predictions->tree().isValueOn(openvdb::Coord(6, 5, 0)));
+}
+
+TEST(ForestPrediction, UnariesAreNegativeLogProbabilities)
+{
+    auto predictions = openvdb::Int64Grid::create(0);
+    ClassDistribution d;
+    d.classes = {2, 1, 0, 0};
+    d.quanta = {204, 51, 0, 0}; // 0.8, 0.2
+    predictions->tree().setValue(openvdb::Coord(1, 2, 3), d.pack());
+    const ForestUnaries unaries(predictions, 4, 2.0f);
+    std::array<UnaryCosts, 512> costs{};
+    LeafMask covered;
+    unaries.leafUnaries(openvdb::Coord(0, 0, 0), costs.data(), covered);
+    const int n = (1 << 6) | (2 << 3) | 3;
+    EXPECT_EQ(covered.countOn(), 1u);
+    ASSERT_TRUE(covered.isOn(n));
+    ASSERT_EQ(costs[n].count, 2);
+    EXPECT_EQ(costs[n].classes[0], 2);
+    EXPECT_NEAR(costs[n].costs[0], -2.0f * std::log(0.8f), 1e-4);
+    EXPECT_NEAR(costs[n].costs[1], -2.0f * std::log(0.2f), 1e-4);
+    EXPECT_NEAR(costs[n].otherCost, -2.0f * std::log(1.0f / 510.0f), 1e-3); // nothing left for the others: the floor
+}
+
+TEST(ForestPrediction, BlendMixesQAndThePredictionsWithGamma)
+{
+    Scene scene = twoColourPlane();
+    scene.labelQ = openvdb::Int64Grid::create(0);
+    const openvdb::Coord a(1, 1, 0), b(2, 1, 0);
+    scene.labelQ->tree().setValue(a, ClassDistribution::certain(1));
+    auto predictions = openvdb::Int64Grid::create(0);
+    predictions->tree().setValue(a, ClassDistribution::certain(2));
+    predictions->tree().setValue(b, ClassDistribution::certain(3));
+    blendPredictions(scene, *predictions, 0.75f);
+    const ClassDistribution q = ClassDistribution::unpack(scene.labelQ->tree().getValue(a));
+    EXPECT_EQ(q.classes[0], 1);
+    EXPECT_NEAR(q.probability(0), 0.75f, 0.01f);
+    EXPECT_EQ(q.classes[1], 2);
+    EXPECT_NEAR(q.probability(1), 0.25f, 0.01f);
+    EXPECT_EQ(ClassDistribution::unpack(scene.labelQ->tree().getValue(b)).top(), 3); // no Q yet: takes P_F
+    EXPECT_THROW(blendPredictions(scene, *predictions, 1.5f), InputError);
+}

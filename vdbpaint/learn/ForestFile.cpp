@@ -1,0 +1,309 @@
+#include "vdbpaint/learn/ForestFile.h"
+
+#include "vdbpaint/core/AtomicFile.h"
+#include "vdbpaint/core/Error.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <type_traits>
+
+namespace vdbpaint {
+
+namespace internal {
+namespace {
+
+constexpr char kMagic[8] = {'V', 'D', 'B', 'P', 'F', 'R', 'S', 'T'};
+constexpr uint32_t kVersion = 2;
+
+uint64_t fnv1a64(const char* data, size_t n)
+{
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (size_t i = 0; i < n; ++i) {
+        h ^= uint8_t(data[i]);
+        h *= 0x100000001b3ull;
+    }
+    return h;
+}
+
+class Writer {
+public:
+    template <typename T>
+    void put(T v)
+    {
+        static_assert(std::is_trivially_copyable_v<T>);
+        char b[sizeof(T)];
+        std::memcpy(b, &v, sizeof(T));
+        bytes.append(b, sizeof(T));
+    }
+    void raw(const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); }
+    std::string bytes;
+};
+
+/// Bounds-checked reading of the payload; every failure names the file.
+class Reader {
+public:
+    Reader(const std::string& bytes, size_t end, const std::filesystem::path& file)
+        : mBytes(bytes), mEnd(end), mFile(file)
+    {
+    }
+    template <typename T>
+    T get()
+    {
+        static_assert(std::is_trivially_copyable_v<T>);
+        need(sizeof(T));
+        T v;
+        std::memcpy(&v, mBytes.data() + mPos, sizeof(T));
+        mPos += sizeof(T);
+        return v;
+    }
+    const char* raw(size_t n)
+    {
+        need(n);
+        const char* p = mBytes.data() + mPos;
+        mPos += n;
+        return p;
+    }
+    size_t left() const { return mEnd - mPos; }
+    [[noreturn]] void fail(const std::string& what) const
+    {
+        throw InputError(fmt::format("{}: damaged forest file: {} (at byte {})", mFile.string(), what, mPos));
+    }
+    void check(bool ok, const char* what) const
+    {
+        if (!ok) fail(what);
+    }
+
+private:
+    void need(size_t n) const
+    {
+        if (n > mEnd - mPos) fail("truncated record");
+    }
+    const std::string& mBytes;
+    size_t mPos = 12;
+    size_t mEnd;
+    const std::filesystem::path& mFile;
+};
+
+} // namespace
+} // namespace internal
+
+using namespace internal;
+
+void saveForest(const StreamingForest& forest, const std::filesystem::path& file)
+{
+    const FeatureSchema& s = forest.mSchema;
+    const ForestParams& p = forest.mParams;
+    const size_t K = size_t(p.reservoirSize);
+    Writer w;
+    w.raw(kMagic, sizeof(kMagic));
+    w.put<uint32_t>(kVersion);
+    w.put<int32_t>(s.dimension);
+    w.put<int32_t>(s.pairable);
+    for (int v : {p.trees, p.maxDepth, p.reservoirSize, p.candidateSplits, p.thresholdsPerFeature, p.minSamplesToSplit}) {
+        w.put<int32_t>(v);
+    }
+    w.put<double>(p.minGain);
+    w.put<int32_t>(p.maxSplitsPerUpdate);
+    w.put<int32_t>(p.maxEvaluationsPerUpdate);
+    w.put<double>(p.reevaluateFraction);
+    w.put<double>(p.leafPrior);
+    w.put<uint64_t>(p.seed);
+    w.put<int32_t>(forest.mClassCount);
+    w.put<uint64_t>(forest.mSamplesSeen);
+    w.put<uint64_t>(forest.mUpdates);
+    w.put<uint32_t>(static_cast<uint32_t>(forest.mClassPrior.size()));
+    for (float v : forest.mClassPrior) w.put<float>(v);
+
+    // Only referenced samples, renumbered in order.
+    const std::vector<uint8_t> live = forest.liveSamples();
+    std::vector<uint32_t> newId(live.size(), 0);
+    uint64_t rows = 0;
+    for (size_t id = 0; id < live.size(); ++id) {
+        if (live[id]) newId[id] = uint32_t(rows++);
+    }
+    w.put<uint64_t>(rows);
+    w.bytes.reserve(w.bytes.size() + rows * (size_t(s.dimension) * 4 + 1) + (1 << 16));
+    for (size_t id = 0; id < live.size(); ++id) {
+        if (live[id]) w.raw(forest.mStore.row(uint32_t(id)), size_t(s.dimension) * sizeof(float));
+    }
+    for (size_t id = 0; id < live.size(); ++id) {
+        if (live[id]) w.put<uint8_t>(forest.mStore.label(uint32_t(id)));
+    }
+
+    for (const Tree& t : forest.mTrees) {
+        std::ostringstream rng;
+        rng << t.rng;
+        const std::string state = rng.str();
+        w.put<uint32_t>(uint32_t(state.size()));
+        w.raw(state.data(), state.size());
+        w.put<uint32_t>(uint32_t(t.nodes.size()));
+        for (const Node& n : t.nodes) {
+            w.put<uint8_t>(n.split.kind);
+            w.put<int32_t>(n.split.a);
+            w.put<int32_t>(n.split.b);
+            w.put<float>(n.split.threshold);
+            w.put<int32_t>(n.child);
+        }
+        w.put<uint32_t>(uint32_t(t.leaves.size()));
+        for (size_t l = 0; l < t.leaves.size(); ++l) {
+            const Leaf& L = t.leaves[l];
+            w.put<uint64_t>(L.seen);
+            w.put<uint32_t>(L.size);
+            w.put<uint32_t>(L.changed);
+            w.put<int32_t>(L.node);
+            w.put<int32_t>(L.depth);
+            for (uint32_t i = 0; i < L.size; ++i) w.put<uint32_t>(newId[t.reservoir[l * K + i]]);
+        }
+    }
+    w.put<uint64_t>(fnv1a64(w.bytes.data(), w.bytes.size()));
+    writeFileAtomically(file, [&](std::ostream& out) { out.write(w.bytes.data(), std::streamsize(w.bytes.size())); });
+}
+
+StreamingForest loadForest(const std::filesystem::path& file)
+{
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw InputError(fmt::format("{}: cannot open forest file", file.string()));
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad()) throw InputError(fmt::format("{}: read error", file.string()));
+    if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
+        throw InputError(fmt::format("{}: not a vdbpaint forest file (no VDBPFRST magic)", file.string()));
+    }
+    if (bytes.size() < 12 + 8) throw InputError(fmt::format("{}: forest file truncated ({} bytes)", file.string(), bytes.size()));
+    uint32_t version = 0;
+    std::memcpy(&version, bytes.data() + 8, 4);
+    if (version != kVersion) {
+        throw InputError(fmt::format("{}: unsupported forest file version {} (this build reads {})", file.string(), version, kVersion));
+    }
+    const size_t end = bytes.size() - 8;
+    uint64_t stored = 0;
+    std::memcpy(&stored, bytes.data() + end, 8);
+    if (stored != fnv1a64(bytes.data(), end)) {
+        throw InputError(fmt::format("{}: forest file checksum mismatch (damaged or truncated)", file.string()));
+    }
+
+    Reader r(bytes, end, file);
+    FeatureSchema s;
+    s.dimension = r.get<int32_t>();
+    s.pairable = r.get<int32_t>();
+    ForestParams p;
+    p.trees = r.get<int32_t>();
+    p.maxDepth = r.get<int32_t>();
+    p.reservoirSize = r.get<int32_t>();
+    p.candidateSplits = r.get<int32_t>();
+    p.thresholdsPerFeature = r.get<int32_t>();
+    p.minSamplesToSplit = r.get<int32_t>();
+    p.minGain = r.get<double>();
+    p.maxSplitsPerUpdate = r.get<int32_t>();
+    p.maxEvaluationsPerUpdate = r.get<int32_t>();
+    p.reevaluateFraction = r.get<double>();
+    p.leafPrior = r.get<double>();
+    p.seed = r.get<uint64_t>();
+    r.check(p.trees <= (1 << 16) && p.reservoirSize <= (1 << 24), "implausible parameters");
+    std::optional<StreamingForest> made;
+    try {
+        made.emplace(s, p);
+    } catch (const std::invalid_argument& e) {
+        r.fail(e.what());
+    }
+    StreamingForest& f = *made;
+    const int classes = r.get<int32_t>();
+    r.check(classes >= 0 && classes <= 256, "class count outside 0..256");
+    f.mSamplesSeen = r.get<uint64_t>();
+    f.mUpdates = r.get<uint64_t>();
+    const uint32_t priors = r.get<uint32_t>();
+    r.check(priors <= 256, "implausible class prior size");
+    for (uint32_t i = 0; i < priors; ++i) f.mClassPrior.push_back(r.get<float>());
+
+    const uint64_t rows = r.get<uint64_t>();
+    const size_t D = size_t(s.dimension);
+    r.check(rows <= std::numeric_limits<uint32_t>::max() && rows <= r.left() / (D * 4 + 1), "sample count exceeds the file");
+    const char* features = r.raw(size_t(rows) * D * sizeof(float));
+    const char* labels = r.raw(size_t(rows));
+    {
+        std::vector<float> x(D);
+        for (size_t i = 0; i < rows; ++i) {
+            std::memcpy(x.data(), features + i * D * sizeof(float), D * sizeof(float));
+            const uint8_t label = uint8_t(labels[i]);
+            r.check(label < classes, "sample label outside the class count");
+            f.mStore.append(x.data(), &label, 1);
+        }
+    }
+    f.mStoreAfterCompaction = f.mStore.size();
+    f.setClassCount(classes);
+
+    const size_t K = size_t(p.reservoirSize), C = size_t(classes);
+    for (Tree& t : f.mTrees) {
+        const uint32_t stateBytes = r.get<uint32_t>();
+        r.check(stateBytes <= r.left(), "random state exceeds the file");
+        std::istringstream rng(std::string(r.raw(stateBytes), stateBytes));
+        rng >> t.rng;
+        r.check(!rng.fail(), "unreadable random state");
+
+        const uint32_t nodes = r.get<uint32_t>();
+        r.check(nodes >= 1 && nodes <= r.left() / 17, "node count exceeds the file");
+        t.nodes.resize(nodes);
+        for (Node& n : t.nodes) {
+            const uint8_t kind = r.get<uint8_t>();
+            r.check(kind <= SplitFunction::Difference, "unknown split kind");
+            n.split.kind = SplitFunction::Kind(kind);
+            n.split.a = r.get<int32_t>();
+            n.split.b = r.get<int32_t>();
+            n.split.threshold = r.get<float>();
+            n.child = r.get<int32_t>();
+        }
+        const uint32_t leaves = r.get<uint32_t>();
+        r.check(leaves >= 1 && leaves <= nodes && leaves <= r.left() / 24, "leaf count exceeds the file");
+        r.check(size_t(nodes) == 2 * size_t(leaves) - 1, "node and leaf counts do not form a binary tree");
+        t.leaves.resize(leaves);
+        t.reservoir.assign(size_t(leaves) * K, 0);
+        t.classCounts.assign(size_t(leaves) * C, 0);
+        t.distribution.assign(size_t(leaves) * C, 0.f);
+        for (size_t l = 0; l < leaves; ++l) {
+            Leaf& L = t.leaves[l];
+            L.seen = r.get<uint64_t>();
+            L.size = r.get<uint32_t>();
+            L.changed = r.get<uint32_t>();
+            L.node = r.get<int32_t>();
+            L.depth = r.get<int32_t>();
+            r.check(L.size <= K && L.size <= L.seen && (L.size == K || L.size == L.seen), "reservoir size inconsistent with its count");
+            r.check(L.node >= 0 && uint32_t(L.node) < nodes && t.nodes[size_t(L.node)].child == -int32_t(l) - 1,
+                    "leaf and node disagree");
+            r.check(L.depth >= 0 && L.depth <= p.maxDepth, "leaf depth outside 0..maxDepth");
+            t.height = std::max(t.height, L.depth);
+            for (uint32_t i = 0; i < L.size; ++i) {
+                const uint32_t id = r.get<uint32_t>();
+                r.check(id < rows, "reservoir refers to a missing sample");
+                t.reservoir[l * K + i] = id;
+                ++t.classCounts[l * C + f.mStore.label(id)];
+            }
+        }
+        // Structure: every split node's children exist and come after it; every leaf node is a leaf.
+        for (size_t i = 0; i < nodes; ++i) {
+            const Node& n = t.nodes[i];
+            if (n.child >= 0) {
+                r.check(size_t(n.child) > i && size_t(n.child) + 1 < nodes, "child index out of range");
+                r.check(n.split.a >= 0 && n.split.a < s.dimension, "split feature index outside the dimension");
+                r.check(n.split.kind == SplitFunction::Single ||
+                            (n.split.a < s.pairable && n.split.b >= 0 && n.split.b < s.pairable),
+                        "pairwise split outside the pairable values");
+                r.check(!std::isnan(n.split.threshold), "NaN threshold");
+            } else {
+                r.check(uint32_t(-(int64_t(n.child) + 1)) < leaves, "leaf index out of range");
+            }
+        }
+        t.rebuildWalk();
+        f.refreshDistributions(t);
+    }
+    r.check(r.left() == 0, "unexpected bytes after the last tree");
+    return std::move(*made);
+}
+
+} // namespace vdbpaint

@@ -1,0 +1,57 @@
+#pragma once
+/// @file Training.h
+/// @brief Training a StreamingForest on the labels of one or more scenes (the `train` command).
+///
+/// @code
+/// TrainingParams params;                                   // 8 trees, 1000 voxels per class per epoch
+/// TrainingReport report;
+/// StreamingForest forest = trainForest({&scene}, {frame}, params, &report);
+/// @endcode
+///
+/// Each epoch draws a class-balanced sample from every scene's `label` grid (TrainingSampler:
+/// the mean-field labels, user strokes included), computes the features of those voxels
+/// (VoxelOrientedPatch of that scene, with its SceneFrame) and trains the forest on them as one
+/// batch; the next epoch's batch is drawn on a second thread meanwhile (an interactive caller
+/// that must keep predicting uses BackgroundTrainer instead). Each update splits at most ForestParams::maxSplitsPerUpdate leaves per tree (the paper:
+/// 4 per epoch), so the number of epochs bounds the size of the trees.
+
+#include "vdbpaint/learn/SceneFrame.h"
+#include "vdbpaint/learn/StreamingForest.h"
+#include "vdbpaint/learn/VoxelOrientedPatch.h"
+#include "vdbpaint/scene/Scene.h"
+
+#include <functional>
+#include <vector>
+
+namespace vdbpaint {
+
+struct TrainingParams {
+    ForestParams forest;
+    VopParams features;
+    int perClass = 1000; ///< voxels per class per scene per epoch (the paper: 1000)
+    int epochs = 100;    ///< forest updates, >= 1
+};
+
+struct TrainingReport {
+    size_t samples = 0;             ///< samples passed to the forest
+    int classes = 0;                ///< classes present in the labels
+    /// Share of each class id among the labelled voxels of all scenes (sums to 1): the prior that
+    /// undoes the class balancing of the samples (see predictBand).
+    std::vector<float> classPrior;
+    double featureSeconds = 0.0;    ///< computing features (overlaps training)
+    double trainSeconds = 0.0;      ///< inside StreamingForest::update, all epochs
+    /// The training figure: update time per 5000 samples per tree, ms.
+    double msPer5000PerTree(int trees) const
+    {
+        return samples ? trainSeconds * 1e3 / (double(samples) / 5000.0) / trees : 0.0;
+    }
+};
+
+/// Trains a forest on @a scenes (each needs a `label` grid) with their frames (same order).
+/// @a progress(epoch, epochs) is called after each epoch is queued.
+/// @throw InputError when a scene has no labels or the sizes of @a scenes and @a frames differ.
+StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::vector<SceneFrame>& frames,
+                            const TrainingParams& params, TrainingReport* report = nullptr,
+                            const std::function<void(int, int)>& progress = {});
+
+} // namespace vdbpaint
