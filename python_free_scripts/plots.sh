@@ -21,7 +21,7 @@ for arg in "$@"; do
   case "$arg" in
     --no-build) BUILD=0 ;;
     --replot) RUN=0; BUILD=0 ;;
-    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "plots.sh: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -145,9 +145,9 @@ set key top right
 plot "$FEATURE_DAT" using 2:xtic(1) title "overall accuracy" lc rgb "#1f77b4", \
      "" using 3 title "class average accuracy" lc rgb "#ff7f0e", \
      "" using 4 title "mean IoU" lc rgb "#2ca02c", \
-     "" using (\$0-0.25):(\$2+0.02):(sprintf("%.3f", \$2)) with labels notitle, \
-     "" using (\$0):(\$3+0.02):(sprintf("%.3f", \$3)) with labels notitle, \
-     "" using (\$0+0.25):(\$4+0.02):(sprintf("%.3f", \$4)) with labels notitle
+     "" using (\$0-0.25):(\$2+0.02):(sprintf("%.3f", \$2)) with labels font ",9" notitle, \
+     "" using (\$0):(\$3+0.02):(sprintf("%.3f", \$3)) with labels font ",9" notitle, \
+     "" using (\$0+0.25):(\$4+0.02):(sprintf("%.3f", \$4)) with labels font ",9" notitle
 EOF
 fi
 

@@ -52,11 +52,10 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     test.gtLabel.reset(); // nothing downstream may see it
     test.gtInstance.reset();
     const VoxelOrientedPatch vop(test, estimateSceneFrame(test));
-    const auto predictions = predictBand(test, vop, forest);
+    // The forest learnt from class-balanced samples; the prior of its training labels turns its
+    // P(x | l) back into P(l | x) (without: 0.416 here).
+    const auto predictions = predictBand(test, vop, forest, nullptr, forest.classPrior());
     const LabelScores forestOnly = evaluateLabels(*predictionLabels(*predictions, test), *truth);
-    const auto withPrior = predictBand(test, vop, forest, nullptr, report.classPrior);
-    const LabelScores forestPrior = evaluateLabels(*predictionLabels(*withPrior, test), *truth);
-    std::printf("forest with prior: %.3f (class-average %.3f)\n", forestPrior.overallAccuracy, forestPrior.classAverageAccuracy);
     MeanFieldSolver solver(test, MeanFieldParams{});
     blendPredictions(test, *predictions, 0.5f);
     solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(test.classes.size())));
@@ -65,7 +64,9 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     const LabelScores smoothed = evaluateLabels(*test.label, *truth);
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", forestOnly.overallAccuracy,
                 smoothed.overallAccuracy, forestOnly.classAverageAccuracy, smoothed.classAverageAccuracy);
-    // The issue asks for >= 0.60; guarded at the measured level (README "Learning").
-    EXPECT_GE(forestOnly.overallAccuracy, 0.35);
+    // The issue asks for >= 0.60 after mean-field; measured 0.522 (forest) and 0.542 (after
+    // mean-field), README "Learning". Guarded at the measured level.
+    EXPECT_GE(forestOnly.overallAccuracy, 0.50);
+    EXPECT_GE(smoothed.overallAccuracy, 0.53);
     EXPECT_GT(smoothed.overallAccuracy, forestOnly.overallAccuracy);
 }

@@ -360,9 +360,9 @@ TEST(VoxelOrientedPatch, ComputeLeafAgreesWithCompute)
     const VoxelOrientedPatch vop(scene, zUp());
     const size_t dim = size_t(vop.dimension());
     size_t leaves = 0;
+    std::vector<int> offsets; // reused: computeLeaf must not depend on what they held
+    std::vector<float> out;
     for (auto leaf = scene.sdf->tree().cbeginLeaf(); leaf; ++leaf, ++leaves) {
-        std::vector<int> offsets;
-        std::vector<float> out;
         vop.computeLeaf(leaf->origin() + openvdb::Coord(3, 1, 2), offsets, out); // any voxel of the leaf
         std::vector<openvdb::Coord> voxels;
         for (int o : offsets) voxels.push_back(leaf->offsetToGlobalCoord(o));
@@ -375,8 +375,6 @@ TEST(VoxelOrientedPatch, ComputeLeafAgreesWithCompute)
         ASSERT_TRUE(sameBits(out, expected)) << leaf->origin();
     }
     EXPECT_GT(leaves, 10u);
-    std::vector<int> offsets{1};
-    std::vector<float> out{1.0f};
     vop.computeLeaf(openvdb::Coord(800, 800, 800), offsets, out);
     EXPECT_TRUE(offsets.empty());
     EXPECT_TRUE(out.empty());

@@ -328,17 +328,19 @@ void VoxelFeatures::compute(const std::vector<openvdb::Coord>& voxels, float* ou
 void VoxelFeatures::computeLeaf(const openvdb::Coord& origin, std::vector<int>& offsets, std::vector<float>& out) const
 {
     offsets.clear();
-    out.clear();
     const openvdb::Coord o = leafOrigin(origin);
     const FloatLeaf* sdf = mScene.sdf->tree().probeConstLeaf(o);
-    if (!sdf) return;
+    if (!sdf) {
+        out.clear();
+        return;
+    }
     const float trunc = static_cast<float>(mScene.truncation());
     const float* values = sdf->buffer().data();
     for (auto it = sdf->getValueMask().beginOn(); it; ++it)
         if (std::abs(values[it.pos()]) < trunc) offsets.push_back(static_cast<int>(it.pos()));
-    if (offsets.empty()) return;
     const size_t dim = static_cast<size_t>(dimension());
-    out.resize(offsets.size() * dim);
+    out.resize(offsets.size() * dim); // no clear() first: every value is written, zero-filling is waste
+    if (offsets.empty()) return;
     std::vector<float*> rows(offsets.size());
     for (size_t i = 0; i < offsets.size(); ++i) rows[i] = out.data() + i * dim;
     LeafNeighbourhood nb;
