@@ -53,20 +53,6 @@ const MissingLeaf& missingLeaf()
     return leaf;
 }
 
-/// atan2 by a degree-7 odd polynomial on [0, 1] and octant folding, in [-pi, pi]; |error| < 1e-4
-/// rad; branch-free so that loops over it vectorise. (0, 0) gives 0.
-inline float fastAtan2(float y, float x)
-{
-    const float ax = std::abs(x), ay = std::abs(y);
-    const float mx = std::max(ax, ay), mn = std::min(ax, ay);
-    const float a = mn / (mx + 1e-30f);
-    const float s = a * a;
-    float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
-    r = ay > ax ? 1.57079637f - r : r;
-    r = x < 0.0f ? 3.14159274f - r : r;
-    return y < 0.0f ? -r : r;
-}
-
 void initialPatchAxes(const Eigen::Vector3f& n, Eigen::Vector3f& x, Eigen::Vector3f& y)
 {
     int axis = 0;
