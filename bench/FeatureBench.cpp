@@ -15,6 +15,8 @@
 #include "vdbpaint/learn/VoxelOrientedPatch.h"
 #include "vdbpaint/scene/ScanImport.h"
 
+#include "SyntheticRoom.h"
+
 #include <benchmark/benchmark.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
@@ -34,52 +36,6 @@ using namespace vdbpaint;
 constexpr double kVoxel = 0.02, kTruncation = 0.08;
 constexpr size_t kBatch = 8192;
 
-/// An axis-aligned rectangle @a face (one voxel thick along @a axis), the band of a truncation
-/// with the exact signed distance; @a facing (+1 or -1) is the side its normal points to.
-void addRectangle(Scene& scene, openvdb::CoordBBox face, int axis, int facing, const openvdb::Vec3f& rgb)
-{
-    auto sdf = scene.sdf->getAccessor();
-    auto weight = scene.weight->getAccessor();
-    auto color = scene.color->getAccessor();
-    const int level = face.min()[axis];
-    const int band = static_cast<int>(std::ceil(kTruncation / kVoxel)) - 1;
-    face.min()[axis] -= band;
-    face.max()[axis] += band;
-    for (auto it = face.beginXYZ(); it; ++it) {
-        const openvdb::Coord ijk = *it;
-        const float s = static_cast<float>(facing * (ijk[axis] - level) * kVoxel);
-        if (sdf.isValueOn(ijk) && std::abs(sdf.getValue(ijk)) < std::abs(s)) continue; // the nearer surface wins
-        sdf.setValue(ijk, s);
-        weight.setValue(ijk, 1.0f);
-        // A little texture: a checker of two shades, 10 cm squares.
-        const float shade = ((ijk.x() / 5 + ijk.y() / 5 + ijk.z() / 5) & 1) ? 1.0f : 0.8f;
-        color.setValue(ijk, rgb * shade);
-    }
-}
-
-Scene syntheticRoom()
-{
-    using openvdb::Coord;
-    using openvdb::CoordBBox;
-    Scene scene(kVoxel, kTruncation);
-    const int X = 400, Y = 300, Z = 150;
-    addRectangle(scene, CoordBBox(Coord(0, 0, 0), Coord(X, Y, 0)), 2, 1, {0.6f, 0.5f, 0.4f});
-    addRectangle(scene, CoordBBox(Coord(0, 0, 0), Coord(0, Y, Z)), 0, 1, {0.9f, 0.9f, 0.8f});
-    addRectangle(scene, CoordBBox(Coord(X, 0, 0), Coord(X, Y, Z)), 0, -1, {0.8f, 0.9f, 0.9f});
-    addRectangle(scene, CoordBBox(Coord(0, 0, 0), Coord(X, 0, Z)), 1, 1, {0.7f, 0.7f, 0.9f});
-    addRectangle(scene, CoordBBox(Coord(0, Y, 0), Coord(X, Y, Z)), 1, -1, {0.9f, 0.7f, 0.7f});
-    const openvdb::Vec3f boxColors[] = {{0.2f, 0.6f, 0.2f}, {0.3f, 0.2f, 0.1f}};
-    for (int b = 0; b < 2; ++b) {
-        const Coord lo(60 + 180 * b, 100, 1), hi(160 + 180 * b, 150, 50);
-        addRectangle(scene, CoordBBox(Coord(lo.x(), lo.y(), hi.z()), hi), 2, 1, boxColors[b]);
-        addRectangle(scene, CoordBBox(lo, Coord(lo.x(), hi.y(), hi.z())), 0, -1, boxColors[b]);
-        addRectangle(scene, CoordBBox(Coord(hi.x(), lo.y(), lo.z()), hi), 0, 1, boxColors[b]);
-        addRectangle(scene, CoordBBox(lo, Coord(hi.x(), lo.y(), hi.z())), 1, -1, boxColors[b]);
-        addRectangle(scene, CoordBBox(Coord(lo.x(), hi.y(), lo.z()), hi), 1, 1, boxColors[b]);
-    }
-    return scene;
-}
-
 struct Prepared {
     Scene scene{kVoxel, kTruncation};
     std::string source;
@@ -97,7 +53,7 @@ Prepared prepare()
         p.scene = importScan(readPly(scan), ImportParams{});
         p.source = "scannet scene0000_00";
     } else {
-        p.scene = syntheticRoom();
+        p.scene = bench::syntheticRoom(kVoxel, kTruncation, true);
         p.source = "synthetic room";
     }
     p.frame = estimateSceneFrame(p.scene);

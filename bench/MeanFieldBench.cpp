@@ -11,6 +11,8 @@
 #include "vdbpaint/label/Labeling.h"
 #include "vdbpaint/scene/ScanImport.h"
 
+#include "SyntheticRoom.h"
+
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
@@ -30,48 +32,6 @@ using namespace vdbpaint;
 
 constexpr double kVoxel = 0.02, kTruncation = 0.04, kDabRadius = 0.05;
 constexpr int kPaintedClasses = 9, kDabs = 2 * kPaintedClasses;
-
-/// An axis-aligned rectangle @a face (one voxel thick along @a axis) with the exact signed
-/// distance in the band; @a facing (+1 or -1) is the side its normal points to.
-void addRectangle(Scene& scene, openvdb::CoordBBox face, int axis, int facing, const openvdb::Vec3f& rgb)
-{
-    auto sdf = scene.sdf->getAccessor();
-    auto weight = scene.weight->getAccessor();
-    auto color = scene.color->getAccessor();
-    const int level = face.min()[axis];
-    face.min()[axis] -= 1;
-    face.max()[axis] += 1;
-    for (auto it = face.beginXYZ(); it; ++it) {
-        const openvdb::Coord ijk = *it;
-        sdf.setValue(ijk, static_cast<float>(facing * (ijk[axis] - level) * kVoxel));
-        weight.setValue(ijk, 1.0f);
-        color.setValue(ijk, rgb);
-    }
-}
-
-/// An 8 x 6 x 3 m room (floor and four walls, normals inwards) with two boxes on the floor.
-Scene syntheticRoom()
-{
-    using openvdb::Coord;
-    using openvdb::CoordBBox;
-    Scene scene(kVoxel, kTruncation);
-    const int X = 400, Y = 300, Z = 150;
-    addRectangle(scene, CoordBBox(Coord(0, 0, 0), Coord(X, Y, 0)), 2, 1, {0.6f, 0.5f, 0.4f});
-    addRectangle(scene, CoordBBox(Coord(0, 0, 0), Coord(0, Y, Z)), 0, 1, {0.9f, 0.9f, 0.8f});
-    addRectangle(scene, CoordBBox(Coord(X, 0, 0), Coord(X, Y, Z)), 0, -1, {0.8f, 0.9f, 0.9f});
-    addRectangle(scene, CoordBBox(Coord(0, 0, 0), Coord(X, 0, Z)), 1, 1, {0.7f, 0.7f, 0.9f});
-    addRectangle(scene, CoordBBox(Coord(0, Y, 0), Coord(X, Y, Z)), 1, -1, {0.9f, 0.7f, 0.7f});
-    const openvdb::Vec3f boxColors[] = {{0.2f, 0.6f, 0.2f}, {0.3f, 0.2f, 0.1f}};
-    for (int b = 0; b < 2; ++b) {
-        const Coord lo(60 + 180 * b, 100, 1), hi(160 + 180 * b, 150, 50);
-        addRectangle(scene, CoordBBox(Coord(lo.x(), lo.y(), hi.z()), hi), 2, 1, boxColors[b]);
-        addRectangle(scene, CoordBBox(lo, Coord(lo.x(), hi.y(), hi.z())), 0, -1, boxColors[b]);
-        addRectangle(scene, CoordBBox(Coord(hi.x(), lo.y(), lo.z()), hi), 0, 1, boxColors[b]);
-        addRectangle(scene, CoordBBox(lo, Coord(hi.x(), lo.y(), hi.z())), 1, -1, boxColors[b]);
-        addRectangle(scene, CoordBBox(Coord(lo.x(), hi.y(), lo.z()), hi), 1, 1, boxColors[b]);
-    }
-    return scene;
-}
 
 /// @a count surface voxels (|sdf| <= one voxel) spread out by farthest-point sampling over the
 /// first surface voxel of every leaf, in world metres.
@@ -123,7 +83,7 @@ Prepared prepare()
         p.scene = importScan(readPly(scan), params);
         p.source = "scannet scene0000_00";
     } else {
-        p.scene = syntheticRoom();
+        p.scene = bench::syntheticRoom(kVoxel, kTruncation, false);
         p.source = "synthetic room";
     }
     p.scene.classes = ClassTable();
