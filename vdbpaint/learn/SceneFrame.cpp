@@ -80,6 +80,19 @@ Eigen::Vector3f parseUpVector(const std::string& text)
     return up.normalized();
 }
 
+Eigen::Matrix3d indexToWorldJacobian(const openvdb::math::Transform& xform)
+{
+    const openvdb::Vec3d w0 = xform.indexToWorld(openvdb::Vec3d(0.0));
+    Eigen::Matrix3d jac;
+    for (int k = 0; k < 3; ++k) {
+        openvdb::Vec3d e(0.0);
+        e[k] = 1.0;
+        const openvdb::Vec3d c = xform.indexToWorld(e) - w0;
+        jac.col(k) = Eigen::Vector3d(c.x(), c.y(), c.z());
+    }
+    return jac;
+}
+
 SceneFrame estimateSceneFrame(const Scene& scene, std::optional<Eigen::Vector3f> givenUp)
 {
     using namespace internal;
@@ -89,15 +102,7 @@ SceneFrame estimateSceneFrame(const Scene& scene, std::optional<Eigen::Vector3f>
     if (!xform.isLinear()) throw InputError("scene frame: the scene's transform is not linear");
 
     // Jacobian of index -> world; world normals are J^-T times index gradients.
-    const openvdb::Vec3d w0 = xform.indexToWorld(openvdb::Vec3d(0.0));
-    Eigen::Matrix3d jac;
-    for (int k = 0; k < 3; ++k) {
-        openvdb::Vec3d e(0.0);
-        e[k] = 1.0;
-        const openvdb::Vec3d c = xform.indexToWorld(e) - w0;
-        jac.col(k) = Eigen::Vector3d(c.x(), c.y(), c.z());
-    }
-    const Eigen::Matrix3f normalMap = jac.inverse().transpose().cast<float>();
+    const Eigen::Matrix3f normalMap = indexToWorldJacobian(xform).inverse().transpose().cast<float>();
     const float halfVoxel = static_cast<float>(0.5 * scene.voxelSize());
 
     // 1. Surface voxels, leaf by leaf, each task with its own accessor for the neighbours.

@@ -45,6 +45,10 @@ struct SceneFrame {
 /// has no surface voxel.
 SceneFrame estimateSceneFrame(const Scene& scene, std::optional<Eigen::Vector3f> up = std::nullopt);
 
+/// Columns: the world-space step of one index step along x, y, z (the Jacobian of a linear
+/// transform's index -> world map).
+Eigen::Matrix3d indexToWorldJacobian(const openvdb::math::Transform& xform);
+
 /// Parses "x,y,z" (three finite numbers, not all 0) into a unit vector.
 /// @throw InputError naming @a text otherwise.
 Eigen::Vector3f parseUpVector(const std::string& text);

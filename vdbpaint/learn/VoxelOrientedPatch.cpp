@@ -138,15 +138,10 @@ VoxelFeatures::VoxelFeatures(const Scene& scene, const SceneFrame& frame, double
     // Height = up . (J ijk + t) - floor; the angle is taken in index space with up mapped by J^T
     // (exact for the similarity transforms Scene uses).
     const openvdb::Vec3d w0 = xform.indexToWorld(openvdb::Vec3d(0.0));
-    Eigen::Vector3f upIndex;
-    for (int k = 0; k < 3; ++k) {
-        openvdb::Vec3d e(0.0);
-        e[k] = 1.0;
-        const openvdb::Vec3d c = xform.indexToWorld(e) - w0;
-        mHeightSlope[k] = static_cast<float>(frame.up.x() * c.x() + frame.up.y() * c.y() + frame.up.z() * c.z());
-    }
-    upIndex = mHeightSlope;
-    mUpIndex = upIndex.normalized();
+    const Eigen::Matrix3d jac = indexToWorldJacobian(xform);
+    for (int k = 0; k < 3; ++k)
+        mHeightSlope[k] = static_cast<float>(frame.up.x() * jac(0, k) + frame.up.y() * jac(1, k) + frame.up.z() * jac(2, k));
+    mUpIndex = mHeightSlope.normalized();
     mHeightOffset = static_cast<float>(frame.up.x() * w0.x() + frame.up.y() * w0.y() + frame.up.z() * w0.z() - frame.floorHeight);
     refresh();
 }
