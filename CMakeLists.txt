@@ -23,6 +23,12 @@ endif()
 # Order matters on Debian: TBB (config mode) first, then VTK (if any), and only then the OpenVDB
 # module path, or VTK's and OpenVDB's FindTBB collide.
 find_package(TBB CONFIG REQUIRED)
+option(VDBPAINT_BUILD_VIEWER "Build vdbpaint-viewer (VTK)" ON)
+if(VDBPAINT_BUILD_VIEWER)
+  find_package(MPI COMPONENTS C)
+  find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel RenderingCore RenderingOpenGL2 RenderingFreeType
+               RenderingUI InteractionStyle IOImage)
+endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs ml)
 find_package(OpenEXR CONFIG REQUIRED)

@@ -2,3 +2,12 @@ file(GLOB VDBPAINT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vdb
 add_executable(vdbpaint_cli ${VDBPAINT_CLI_SOURCES})
 set_target_properties(vdbpaint_cli PROPERTIES OUTPUT_NAME vdbpaint RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_link_libraries(vdbpaint_cli PRIVATE vdbpaint CLI11::CLI11)
+
+if(VDBPAINT_BUILD_VIEWER)
+  file(GLOB VDBPAINT_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp)
+  add_executable(vdbpaint_viewer ${VDBPAINT_VIEWER_SOURCES})
+  set_target_properties(vdbpaint_viewer PROPERTIES OUTPUT_NAME vdbpaint-viewer RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  target_include_directories(vdbpaint_viewer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(vdbpaint_viewer PRIVATE vdbpaint CLI11::CLI11 ${VTK_LIBRARIES})
+  vtk_module_autoinit(TARGETS vdbpaint_viewer MODULES ${VTK_LIBRARIES})
+endif()

@@ -6,6 +6,10 @@ target_compile_definitions(vdbpaint_tests PRIVATE
   VDBPAINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   VDBPAINT_CLI="$<TARGET_FILE:vdbpaint_cli>")
 add_dependencies(vdbpaint_tests vdbpaint_cli)
+if(VDBPAINT_BUILD_VIEWER)
+  target_compile_definitions(vdbpaint_tests PRIVATE VDBPAINT_VIEWER="$<TARGET_FILE:vdbpaint_viewer>")
+  add_dependencies(vdbpaint_tests vdbpaint_viewer)
+endif()
 set(VDBPAINT_TEST_ENV "")
 if(VDBPAINT_SANITIZE)
   set(VDBPAINT_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")

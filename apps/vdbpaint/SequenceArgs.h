@@ -17,9 +17,12 @@ struct SequenceArgs {
     double depthScale = 0.0;
     std::string frames;
 
-    void add(CLI::App& cmd)
+    /// @a dirOption "SEQ_DIR" makes the folder a required positional; an option name such as
+    /// "--sequence" makes it optional.
+    void add(CLI::App& cmd, const std::string& dirOption = "SEQ_DIR")
     {
-        cmd.add_option("SEQ_DIR", dir, "Folder of the RGB-D sequence")->required();
+        CLI::Option* d = cmd.add_option(dirOption, dir, "Folder of the RGB-D sequence");
+        if (dirOption.rfind("-", 0) != 0) d->required();
         cmd.add_option("--format", format, "Layout: 7scenes, redwood (ICL-NUIM/Open3D), tum (default: detected)");
         cmd.add_option("--intrinsics", intrinsics, "Depth camera fx,fy,cx,cy in pixels (overrides the layout's)");
         cmd.add_option("--camera", camera, "Intrinsics preset: primesense (525,525,319.5,239.5), kinect (585,585,320,240)");

@@ -37,12 +37,12 @@ void redoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit
     solver.markDirty(edit.bounds());
 }
 
-UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke)
+UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep)
 {
     UserLabelEdit edit;
     switch (stroke.kind) {
-    case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points); break;
-    case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points); break;
+    case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep); break;
+    case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
     }
     solver.forgetClasses(classesLosingLabels(edit, true));

@@ -13,7 +13,8 @@ namespace vdbpaint {
 
 /// Applies @a stroke: paint and erase edit scene.userLabel (the returned edit undoes it) and mark
 /// their neighbourhood dirty; enclose adds its unary source (eq. 7-8) to @a solver.
-UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke);
+/// @a keep (optional) limits paint and erase to the voxels it accepts (see paintUserLabels).
+UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep = {});
 /// Undoes / redoes a paint or erase edit in the user labels and in what the solver propagated
 /// from them (classes that lose user labels are re-grown from the strokes that remain).
 void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit);

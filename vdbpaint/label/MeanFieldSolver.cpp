@@ -300,6 +300,14 @@ void MeanFieldSolver::addUnarySource(std::shared_ptr<const UnarySource> source)
     for (BandLeaf& leaf : mLeaves) leaf.pending = leaf.dirty = true;
 }
 
+void MeanFieldSolver::replaceUnarySource(const UnarySource* previous, std::shared_ptr<const UnarySource> source)
+{
+    const auto it = std::find_if(mSources.begin(), mSources.end(), [&](const auto& s) { return s.get() == previous; });
+    if (previous && it != mSources.end()) *it = std::move(source);
+    else mSources.push_back(std::move(source));
+    for (BandLeaf& leaf : mLeaves) leaf.pending = leaf.dirty = true;
+}
+
 void MeanFieldSolver::markDirty(const openvdb::CoordBBox& box)
 {
     if (box.empty()) return;

@@ -98,6 +98,9 @@ public:
     void refresh();
     /// Adds a unary source (eq. 7-9); later sources override earlier ones. Marks all leaves dirty.
     void addUnarySource(std::shared_ptr<const UnarySource> source);
+    /// Puts @a source in the place of @a previous (appends it when @a previous is not a source), e.g.
+    /// a newer forest prediction in place of the last. Marks all leaves dirty.
+    void replaceUnarySource(const UnarySource* previous, std::shared_ptr<const UnarySource> source);
     /// The voxels in @a box (index space), dilated by the radius, are revisited at the next step.
     void markDirty(const openvdb::CoordBBox& box);
     /// Forgets Q wherever its MPM class is in @a classes (they start again from their unaries).

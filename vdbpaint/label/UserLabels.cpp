@@ -162,7 +162,8 @@ openvdb::CoordBBox UserLabelEdit::bounds() const
     return box;
 }
 
-UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const std::vector<Eigen::Vector3d>& points)
+UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const std::vector<Eigen::Vector3d>& points,
+                              const VoxelFilter& keep)
 {
     if (classId == 0) throw InputError("class 0 (background) cannot be painted; erase removes user labels");
     if (!scene.classes.contains(classId)) throw InputError(fmt::format("class id {} is not in the class table", classId));
@@ -175,7 +176,7 @@ UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const st
                                  [&](const SdfLeaf& leaf, const std::vector<size_t>& segments, std::vector<UserLabelEdit::Change>& out) {
         const openvdb::Int32Tree::LeafNodeType* old = labels.probeConstLeaf(leaf.origin());
         for (auto it = leaf.cbeginValueOn(); it; ++it) {
-            if (!(std::abs(*it) <= surface) || !brush.covers(it.getCoord(), segments)) continue;
+            if (!(std::abs(*it) <= surface) || !brush.covers(it.getCoord(), segments) || (keep && !keep(it.getCoord()))) continue;
             const openvdb::Index i = it.pos();
             const int32_t before = old && old->isValueOn(i) ? old->getValue(i) : 0;
             if (before != classId) out.push_back({it.getCoord(), before, classId});
@@ -185,7 +186,7 @@ UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const st
     return edit;
 }
 
-UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points)
+UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points, const VoxelFilter& keep)
 {
     const Brush brush(scene, radius, points);
     if (!scene.userLabel) return {};
@@ -193,7 +194,7 @@ UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eig
     UserLabelEdit edit = collect(leavesUnder(scene.userLabel->tree(), brush), brush,
                                  [&](const LabelLeaf& leaf, const std::vector<size_t>& segments, std::vector<UserLabelEdit::Change>& out) {
         for (auto it = leaf.cbeginValueOn(); it; ++it)
-            if (*it != 0 && brush.covers(it.getCoord(), segments)) out.push_back({it.getCoord(), *it, 0});
+            if (*it != 0 && brush.covers(it.getCoord(), segments) && (!keep || keep(it.getCoord()))) out.push_back({it.getCoord(), *it, 0});
     });
     apply(scene, edit, true);
     return edit;

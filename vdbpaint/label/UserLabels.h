@@ -10,6 +10,7 @@
 #include "vdbpaint/scene/Scene.h"
 
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 namespace vdbpaint {
@@ -24,14 +25,20 @@ struct UserLabelEdit {
     openvdb::CoordBBox bounds() const;
 };
 
+/// Which voxels (index coordinates) a brush may change, e.g. only those the viewer's camera sees;
+/// empty: every voxel.
+using VoxelFilter = std::function<bool(const openvdb::Coord&)>;
+
 /// Paints @a classId on the surface voxels within @a radius metres of the polyline @a points
-/// (world metres). Creates scene.userLabel if needed. TBB-parallel over the leaves the polyline's
-/// swept sphere touches. @throw InputError if classId is 0 or not in scene.classes, radius <= 0,
+/// (world metres) that @a keep accepts. Creates scene.userLabel if needed. TBB-parallel over the
+/// leaves the polyline's swept sphere touches (@a keep is called concurrently). @throw InputError if classId is 0 or not in scene.classes, radius <= 0,
 /// or @a points is empty or not finite.
-UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const std::vector<Eigen::Vector3d>& points);
-/// Removes user labels within @a radius of the polyline (any voxel, surface or not), and prunes
-/// the leaves left empty. @throw InputError as paintUserLabels for the radius and points.
-UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points);
+UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const std::vector<Eigen::Vector3d>& points,
+                              const VoxelFilter& keep = {});
+/// Removes user labels within @a radius of the polyline (any voxel, surface or not) that @a keep
+/// accepts, and prunes the leaves left empty. @throw InputError as paintUserLabels for the radius and points.
+UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points,
+                              const VoxelFilter& keep = {});
 /// Reverts @a edit (restores every "before"); redo() re-applies it.
 void undo(Scene& scene, const UserLabelEdit& edit);
 void redo(Scene& scene, const UserLabelEdit& edit);

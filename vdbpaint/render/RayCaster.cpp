@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace vdbpaint {
 
@@ -18,11 +19,14 @@ struct RayMarcher {
     const Scene& scene;
     openvdb::FloatGrid::ConstAccessor sdf;
     openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sdfSampler;
-    double voxel, leafSize, trunc;
+    double voxel, trunc;
+
+    using LeafT = openvdb::FloatTree::LeafNodeType;
+    using LowerNode = openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
 
     explicit RayMarcher(const Scene& s)
         : scene(s), sdf(s.sdf->getConstAccessor()), sdfSampler(sdf, s.sdf->transform()), voxel(s.voxelSize()),
-          leafSize(s.voxelSize() * openvdb::FloatTree::LeafNodeType::DIM), trunc(s.truncation())
+          trunc(s.truncation())
     {
     }
 
@@ -50,13 +54,31 @@ struct RayMarcher {
             double step;
             if (observed) step = std::max(0.5 * voxel, 0.7 * double(value));
             else if (sdf.probeConstLeaf(ijk)) step = voxel;
-            else step = 0.5 * leafSize;
+            else {
+                // Empty space: jump to where the ray leaves the empty leaf, or the empty node of
+                // 16^3 leaves around it (most of a room's air), plus a sliver.
+                const int dim = sdf.probeConstNode<LowerNode>(ijk) ? int(LeafT::DIM) : int(LowerNode::DIM);
+                step = exitDistance(p, dir, ijk & ~(dim - 1), dim) + 0.01 * voxel;
+            }
             prevObserved = observed;
             prev = value;
             tPrev = t;
             t += step;
         }
         return -1.0;
+    }
+
+    /// Distance from @a p along @a dir to where the ray leaves the box of @a dim voxels a side
+    /// starting at index @a origin (voxel i spans world [(i - 0.5) voxel, (i + 0.5) voxel]).
+    double exitDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, const openvdb::Coord& origin, int dim) const
+    {
+        double t = std::numeric_limits<double>::max();
+        for (int a = 0; a < 3; ++a) {
+            if (dir[a] == 0.0) continue;
+            const double face = (dir[a] > 0 ? origin[a] + dim - 0.5 : origin[a] - 0.5) * voxel;
+            t = std::min(t, (face - p[a]) / dir[a]);
+        }
+        return std::max(t, 0.0);
     }
 
     static openvdb::Vec3d toVdb(const Eigen::Vector3d& v) { return openvdb::Vec3d(v.x(), v.y(), v.z()); }

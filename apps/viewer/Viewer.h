@@ -1,0 +1,171 @@
+#pragma once
+// vdbpaint-viewer: a VTK window around a PaintSession. The surface is ray-cast on the CPU
+// (SurfaceView) and shown as the window's background image; the brush ring, the sensor frustum,
+// the legend and the status lines are VTK props drawn over it. Mouse, keys and scripted events
+// all enter through the interactor style, so a scripted paint takes the same path as a real one.
+#include "vdbpaint/fusion/TsdfIntegrator.h"
+#include "vdbpaint/io/SequenceReader.h"
+#include "vdbpaint/render/SurfaceView.h"
+#include "vdbpaint/session/EventScript.h"
+#include "vdbpaint/session/PaintSession.h"
+
+#include <vtkSmartPointer.h>
+
+#include <atomic>
+#include <bitset>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <future>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+class vtkActor;
+class vtkActor2D;
+class vtkImageData;
+class vtkPolyData;
+class vtkRenderWindow;
+class vtkRenderWindowInteractor;
+class vtkRenderer;
+class vtkTextActor;
+
+namespace vdbpaint::viewer {
+
+using Clock = std::chrono::steady_clock;
+
+struct ViewerOptions {
+    std::filesystem::path scene;      ///< volume to open (empty with a sequence)
+    std::filesystem::path save;       ///< where Ctrl+S and --save write (default: the scene file)
+    std::filesystem::path classes;    ///< class table replacing the scene's
+    int width = 1024, height = 768;   ///< window size, pixels
+    double autosaveMinutes = 3.0;     ///< 0 disables
+    bool offscreen = false;           ///< scripted runs: render without showing a window
+    double verticalFovDegrees = 45.0;
+    SessionParams session;
+    // Sequence replay.
+    std::filesystem::path sequence;
+    SequenceOptions sequenceOptions;
+    std::string frames;               ///< FIRST:LAST:STEP
+    double voxel = 0.006, truncation = 0.0; ///< metres (truncation 0: 4 voxels)
+    FusionParams fusion;
+};
+
+/// Figures a scripted run reports (and the status line shows).
+struct ViewerStats {
+    std::vector<double> paintFrameMs;   ///< frame times while a paint drag was active
+    std::vector<double> frameMs;        ///< all frame times
+    std::vector<double> latencyMs;      ///< stroke to first rendered propagation
+    std::vector<double> raycastMs;      ///< full-resolution ray-casts
+};
+
+class Viewer {
+public:
+    explicit Viewer(const ViewerOptions& options);
+    ~Viewer();
+
+    /// Opens the window and runs until the user quits. Returns the exit status.
+    int runInteractive();
+    /// Replays @a events, then saves to options.save when it is set. Returns the exit status.
+    int runScript(const std::vector<ScriptEvent>& events);
+    const ViewerStats& stats() const { return mStats; }
+
+    // Input, from the interactor style (VTK display pixels: origin bottom-left).
+    void beginDrag(int x, int y, bool erase);
+    void dragTo(int x, int y);
+    void endDrag();
+    void hover(int x, int y);
+    void keyPress(const std::string& keysym, char character, bool ctrl, bool shift);
+    void wheel(int steps, bool ctrl);
+    bool dragging() const { return mDrag.active; }
+    /// Called before every render of the window: re-casts the surface when the camera moved.
+    void beforeRender();
+    /// One frame of the main loop: sequence playback, session tick, redraw.
+    void frame();
+    /// The window asks to close (window manager, q, Escape).
+    void requestQuit();
+
+private:
+    struct Drag {
+        bool active = false, erase = false, lasso = false, recorded = false;
+        std::optional<Eigen::Vector3d> last;
+        std::vector<Eigen::Vector2d> polygon; ///< lasso, image pixels
+    };
+    void buildScene();
+    void buildWindow();
+    void resetCamera();
+    void setCameraPose(const Pose& cameraToWorld, double verticalFovDegrees);
+    Intrinsics viewIntrinsics() const;
+    Pose viewPose() const;
+    void refreshView(int scale);
+    void updateImage();
+    void updateBrushRing(const std::optional<Eigen::Vector3d>& at);
+    void updateFrustum();
+    void updateInset();
+    void updateText();
+    void render();
+    void paintSegment(int x, int y);
+    void stepSequence();
+    void save(bool autosave);
+    void exportDcc();
+    void screenshot(const std::filesystem::path& file);
+    void message(const std::string& text);
+    void selectClass(int id);
+    void runEvent(const ScriptEvent& e);
+    Eigen::Vector2d imagePixel(int x, int y) const; ///< VTK display -> image pixel (y down)
+    std::pair<int, int> displayPixel(const Eigen::Vector2d& p) const;
+
+    ViewerOptions mOptions;
+    std::unique_ptr<PaintSession> mSession;
+    std::unique_ptr<SurfaceView> mView;
+    /// The full-resolution view, ray-cast on a worker thread once the camera stops (a second
+    /// on a room): the window stays responsive meanwhile.
+    std::future<std::unique_ptr<SurfaceView>> mPendingView;
+    void takePendingView(bool wait);
+    RayCastOptions rayRange(const Pose& pose) const;
+    bool mViewStale = true, mImageStale = true;
+    Eigen::Vector3d mBoundsMin = Eigen::Vector3d::Zero(), mBoundsMax = Eigen::Vector3d::Zero(); ///< of the scene, world
+    void updateBounds();
+    Clock::time_point mLastCameraChange;
+    std::atomic<double> mNsPerRay{200.0}; ///< measured ray-cast cost, to size the level of detail
+    DisplayMode mDisplay = DisplayMode::Blend;
+    std::bitset<256> mHidden;
+    int mClass = 0;
+    double mBrushRadius = 0.05;
+    bool mLassoTool = false;
+    Drag mDrag;
+    std::optional<Clock::time_point> mStrokeTime; ///< for the latency figure
+    bool mQuitAsked = false, mQuit = false;
+    std::optional<std::string> mTyping; ///< a new class name being typed
+    std::string mMessage;
+    Clock::time_point mMessageTime, mLastAutosave, mLastFrame;
+    TickReport mLastTick;
+    std::deque<double> mRecentFrameMs;
+    Clock::time_point mFpsShown;
+    bool mTextDirty = true;
+    ViewerStats mStats;
+    bool mShowHelp = false;
+    bool mSaveAtExit = false; ///< scripted runs save only where --save says
+
+    // Sequence replay.
+    std::unique_ptr<SequenceReader> mSequence;
+    std::unique_ptr<TsdfIntegrator> mIntegrator;
+    std::vector<size_t> mFrames;
+    size_t mNextFrame = 0;
+    bool mPlaying = false, mFollow = true;
+    std::optional<RgbdFrame> mLastInput;
+
+    // VTK.
+    vtkSmartPointer<vtkRenderWindow> mWindow;
+    vtkSmartPointer<vtkRenderWindowInteractor> mInteractor;
+    vtkSmartPointer<vtkRenderer> mBackground, mOverlay;
+    vtkSmartPointer<vtkImageData> mImage, mInsetImage;
+    vtkSmartPointer<vtkActor2D> mImageActor, mInsetActor;
+    vtkSmartPointer<vtkPolyData> mRing, mFrustum;
+    vtkSmartPointer<vtkActor> mRingActor, mFrustumActor;
+    vtkSmartPointer<vtkTextActor> mStatus, mHelp;
+    std::vector<vtkSmartPointer<vtkTextActor>> mLegend;
+};
+
+} // namespace vdbpaint::viewer

@@ -1,0 +1,54 @@
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/session/EventScript.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+using namespace vdbpaint;
+
+namespace {
+std::vector<ScriptEvent> parse(const std::string& text)
+{
+    std::istringstream in(text);
+    return parseEventScript(in, "ev.txt", "/base");
+}
+std::string errorOf(const std::string& text)
+{
+    try {
+        parse(text);
+    }
+    catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+} // namespace
+
+TEST(EventScript, ParsesEveryEvent)
+{
+    const auto events = parse("# a session\nclass 3\npaint 10 20 30 40\nerase 1 2\nlasso 0 0 10 0 10 10\nkey ctrl+z\n"
+                              "type chair\nmode train\nradius 0.04\nwait 250\nscreenshot shot.png\ncamera /abs/pose.txt\n");
+    ASSERT_EQ(events.size(), 11u);
+    EXPECT_EQ(events[0].classId, 3);
+    ASSERT_EQ(events[1].pixels.size(), 2u);
+    EXPECT_EQ(events[1].pixels[1], Eigen::Vector2d(30, 40));
+    EXPECT_EQ(events[1].line, 3);
+    EXPECT_EQ(events[4].text, "ctrl+z");
+    EXPECT_EQ(events[6].text, "train");
+    EXPECT_DOUBLE_EQ(events[7].value, 0.04);
+    EXPECT_EQ(events[9].file, std::filesystem::path("/base/shot.png"));
+    EXPECT_EQ(events[10].file, std::filesystem::path("/abs/pose.txt"));
+}
+
+TEST(EventScript, BadLinesNameTheFileAndLine)
+{
+    EXPECT_NE(errorOf("class 1\npaint 10\n").find("ev.txt:2"), std::string::npos);
+    EXPECT_NE(errorOf("jump 1 2\n").find("unknown event 'jump'"), std::string::npos);
+    EXPECT_NE(errorOf("lasso 1 2 3 4\n").find("at least 3"), std::string::npos);
+    EXPECT_NE(errorOf("mode paint\n").find("ev.txt:1"), std::string::npos);
+    EXPECT_NE(errorOf("wait -5\n").find(">= 0"), std::string::npos);
+    EXPECT_NE(errorOf("class 0\n").find("1..255"), std::string::npos);
+    EXPECT_NE(errorOf("paint 1 x\n").find("'x' is not a number"), std::string::npos);
+    EXPECT_THROW(readEventScript("/nonexistent/events.txt"), InputError);
+}

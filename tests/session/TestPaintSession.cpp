@@ -1,0 +1,139 @@
+#include "../TestData.h"
+#include "SessionFixtures.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/render/SurfaceView.h"
+#include "vdbpaint/session/PaintSession.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+using namespace vdbpaint;
+using namespace vdbpaint::test;
+
+namespace {
+
+Stroke paintAt(int classId, std::vector<Eigen::Vector3d> points, double radius = 0.03)
+{
+    Stroke s;
+    s.kind = Stroke::Kind::Paint;
+    s.classId = classId;
+    s.radius = radius;
+    s.points = std::move(points);
+    return s;
+}
+
+/// The MPM class of Q at a front-face voxel, -1 when Q lists nothing.
+int qClass(const Scene& scene, int x, int y)
+{
+    return ClassDistribution::unpack(scene.labelQ->tree().getValue(openvdb::Coord(x, y, 0))).top();
+}
+
+/// Ticks until @a done or @a seconds pass.
+template <typename Done>
+bool tickUntil(PaintSession& session, Done done, double seconds = 60.0)
+{
+    const auto start = std::chrono::steady_clock::now();
+    while (!done()) {
+        session.tick(20.0);
+        if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > seconds) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return true;
+}
+
+} // namespace
+
+TEST(PaintSession, AStrokeSpreadsOverTheTicksAndUndoesAsOneDrag)
+{
+    PaintSession session(slabScene(), SessionParams{});
+    EXPECT_FALSE(session.unsaved());
+    ASSERT_TRUE(session.applyStroke(paintAt(2, {{0.2, 0.0, 0.0}})));
+    // One drag in two segments: they undo together.
+    ASSERT_TRUE(session.applyStroke(paintAt(1, {{-0.2, 0.0, 0.0}})));
+    ASSERT_TRUE(session.applyStroke(paintAt(1, {{-0.2, 0.0, 0.0}, {-0.2, 0.1, 0.0}}), {}, true));
+    EXPECT_EQ(session.undoCount(), 2u);
+    EXPECT_TRUE(session.unsaved());
+    ASSERT_TRUE(tickUntil(session, [&] { return qClass(session.scene(), -35, -30) == 1; }));
+    // Each class stops at the colour edge (x = 0).
+    while (session.tick(50.0).steps > 0) {}
+    EXPECT_EQ(qClass(session.scene(), 10, 0), 2);
+    EXPECT_EQ(qClass(session.scene(), -10, 0), 1);
+
+    const size_t bothStrokes = session.scene().userLabel->activeVoxelCount();
+    ASSERT_TRUE(session.undo());
+    const size_t firstStroke = session.scene().userLabel->activeVoxelCount();
+    EXPECT_LT(firstStroke, bothStrokes);
+    for (auto it = session.scene().userLabel->cbeginValueOn(); it; ++it) EXPECT_EQ(*it, 2) << "the whole drag is undone";
+    while (session.tick(50.0).steps > 0) {}
+    EXPECT_NE(qClass(session.scene(), -35, -30), 1) << "undo also takes back what the stroke spread";
+    ASSERT_TRUE(session.redo());
+    EXPECT_EQ(session.scene().userLabel->activeVoxelCount(), bothStrokes);
+    EXPECT_FALSE(session.redo());
+}
+
+TEST(PaintSession, AFocusedTickLeavesFarLeavesForLater)
+{
+    PaintSession session(slabScene(), SessionParams{});
+    ASSERT_TRUE(session.applyStroke(paintAt(2, {{0.3, 0.3, 0.0}})));
+    // Focused on the far corner, nothing near the stroke is computed...
+    const TickReport far = session.tick(50.0, Eigen::Vector3d(-0.39, -0.39, 0.0));
+    EXPECT_EQ(far.changedLabels, 0u);
+    EXPECT_NE(qClass(session.scene(), 30, 30), 2);
+    // ...and it is still scheduled: an unfocused tick does it.
+    const TickReport near = session.tick(50.0);
+    EXPECT_GT(near.changedLabels, 0u);
+    EXPECT_EQ(qClass(session.scene(), 30, 30), 2);
+}
+
+TEST(PaintSession, SavesAtomicallyWithLabels)
+{
+    TempDir dir;
+    PaintSession session(slabScene(), SessionParams{});
+    const SurfaceView view(session.scene(), slabCamera(), slabPose());
+    ASSERT_TRUE(session.applyStroke(paintAt(1, {*view.pick(40, 60)}), view.visibleVoxels(session.scene())));
+    while (session.tick(50.0).steps > 0) {}
+    session.save(dir.path / "auto.vdb", true);
+    EXPECT_TRUE(session.unsaved()) << "an autosave does not count as saving";
+    session.save(dir.path / "s.vdb");
+    EXPECT_FALSE(session.unsaved());
+    const Scene back = Scene::load(dir.path / "s.vdb");
+    ASSERT_TRUE(back.userLabel && back.label && back.labelQ);
+    EXPECT_EQ(back.userLabel->activeVoxelCount(), session.scene().userLabel->activeVoxelCount());
+    EXPECT_EQ(back.label->tree().getValue(openvdb::Coord(-20, 0, 0)), 1);
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path))
+        EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+TEST(PaintSession, TrainsInTheBackgroundThenPredictsWhatNobodyPainted)
+{
+    SessionParams params;
+    params.up = Eigen::Vector3f(0, 0, -1); // the slab's front face looks to -z
+    params.forest.trees = 4;
+    params.perClass = 300;
+    params.labelRefreshSeconds = 0.5;
+    PaintSession session(slabScene(), params);
+    EXPECT_NE(session.setMode(SessionMode::Predict).find("train first"), std::string::npos);
+    // A dab on each half; mean-field spreads them over their halves, the forest learns from that.
+    ASSERT_TRUE(session.applyStroke(paintAt(1, {{-0.3, -0.3, 0.0}}, 0.02)));
+    ASSERT_TRUE(session.applyStroke(paintAt(2, {{0.3, 0.3, 0.0}}, 0.02)));
+    for (int i = 0; i < 3; ++i) session.tick(50.0);
+    EXPECT_NE(session.setMode(SessionMode::Train).find("2 classes"), std::string::npos);
+    ASSERT_TRUE(tickUntil(session, [&] { return session.trainingUpdates() >= 3; })) << "training never published";
+    EXPECT_GT(session.trainingSamples(), 0u);
+    session.setMode(SessionMode::Predict);
+    ASSERT_TRUE(tickUntil(session, [&] { return session.predictionsApplied() >= 1; })) << "no prediction arrived";
+    ASSERT_TRUE(session.scene().forestLabel);
+    // The forest tells the halves apart by colour, far from the dabs.
+    EXPECT_EQ(session.scene().forestLabel->tree().getValue(openvdb::Coord(-35, 35, 0)), 1);
+    EXPECT_EQ(session.scene().forestLabel->tree().getValue(openvdb::Coord(35, -35, 0)), 2);
+}
+
+TEST(PaintSession, ModeNamesParseAndBadOnesAreErrors)
+{
+    EXPECT_EQ(parseMode("train"), SessionMode::Train);
+    EXPECT_STREQ(modeName(SessionMode::Predict), "predict");
+    EXPECT_THROW(parseMode("paint"), InputError);
+}

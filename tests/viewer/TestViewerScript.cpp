@@ -1,0 +1,125 @@
+// vdbpaint-viewer driven by scripted events under Xvfb: what a paint at a pixel labels, what the
+// screenshots show, what --save writes.
+#include "../CliRunner.h"
+#include "../session/SessionFixtures.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <fstream>
+
+using namespace vdbpaint;
+using namespace vdbpaint::test;
+
+namespace {
+
+/// Runs `xvfb-run -a vdbpaint-viewer ARGS` in @a cwd; stdout and stderr together.
+CliResult runViewer(const std::filesystem::path& cwd, const std::string& args)
+{
+    const std::filesystem::path out = cwd / "viewer.out.txt";
+    CliResult r;
+    r.rc = run("cd " + quote(cwd) + " && xvfb-run -a " + quote(VDBPAINT_VIEWER) + " " + args + " >" + quote(out) + " 2>&1");
+    r.out = readText(out);
+    return r;
+}
+
+void writePose(const std::filesystem::path& file, const Pose& pose)
+{
+    std::ofstream out(file);
+    const Eigen::Matrix4d m = pose.matrix();
+    for (int r = 0; r < 4; ++r) out << m(r, 0) << ' ' << m(r, 1) << ' ' << m(r, 2) << ' ' << m(r, 3) << '\n';
+}
+
+/// Pixels of @a image whose colour is far from grey (a class colour, not the unlabelled grey).
+int colouredPixels(const cv::Mat& bgr)
+{
+    int n = 0;
+    for (int v = 0; v < bgr.rows; ++v)
+        for (int u = 0; u < bgr.cols; ++u) {
+            const cv::Vec3b c = bgr.at<cv::Vec3b>(v, u);
+            n += std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]}) > 60;
+        }
+    return n;
+}
+
+} // namespace
+
+TEST(ViewerScript, APaintAtAPixelLabelsTheVisibleSurfaceUnderItOnly)
+{
+    TempDir dir;
+    slabScene().save(dir.path / "slab.vdb");
+    writePose(dir.path / "front.pose", slabPose());
+    writeText(dir.path / "events.txt", "camera front.pose\nscreenshot before.png\nclass 2\npaint 80 120 90 120\nwait 300\n"
+                                       "screenshot after.png\n");
+    const CliResult r = runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save painted.vdb");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("painting:"), std::string::npos) << r.out;
+
+    const Scene painted = Scene::load(dir.path / "painted.vdb");
+    ASSERT_TRUE(painted.userLabel) << r.out;
+    ASSERT_GT(painted.userLabel->activeVoxelCount(), 0u);
+    for (auto it = painted.userLabel->cbeginValueOn(); it; ++it) {
+        EXPECT_EQ(*it, 2);
+        EXPECT_LT(it.getCoord().z(), 2) << "the far face of the slab was painted at " << it.getCoord();
+        // Pixels 80-90 of 320 at a 45 degree vertical field of view, 0.5 m away: x = -0.13 m.
+        EXPECT_NEAR(it.getCoord().x() * kSlabVoxel, -0.13, 0.065);
+    }
+    const cv::Mat before = cv::imread((dir.path / "before.png").string()), after = cv::imread((dir.path / "after.png").string());
+    ASSERT_FALSE(before.empty());
+    ASSERT_FALSE(after.empty());
+    // Under the brush the red half turns towards the class's blue (BGR images).
+    EXPECT_GT(int(after.at<cv::Vec3b>(120, 85)[0]) - int(before.at<cv::Vec3b>(120, 85)[0]), 60);
+}
+
+TEST(ViewerScript, UndoAndRedoKeysAndAMissingSceneAreHandled)
+{
+    TempDir dir;
+    slabScene().save(dir.path / "slab.vdb");
+    writePose(dir.path / "front.pose", slabPose());
+    writeText(dir.path / "events.txt", "camera front.pose\nclass 1\npaint 200 120\nkey ctrl+z\nwait 100\n");
+    ASSERT_EQ(runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save undone.vdb").rc, 0);
+    const Scene undone = Scene::load(dir.path / "undone.vdb");
+    EXPECT_TRUE(!undone.userLabel || undone.userLabel->activeVoxelCount() == 0);
+
+    const CliResult missing = runViewer(dir.path, "nothing-here.vdb --events events.txt");
+    EXPECT_EQ(missing.rc, 1);
+    EXPECT_NE(missing.out.find("nothing-here.vdb"), std::string::npos) << missing.out;
+}
+
+TEST(ViewerScript, ABadEventLineIsAnErrorBeforeAnyWindowOpens)
+{
+    TempDir dir;
+    slabScene().save(dir.path / "slab.vdb");
+    writeText(dir.path / "events.txt", "class 1\npaint 10\n");
+    const CliResult r = runViewer(dir.path, "slab.vdb --events events.txt");
+    EXPECT_EQ(r.rc, 1);
+    EXPECT_NE(r.out.find("events.txt:2"), std::string::npos) << r.out;
+}
+
+TEST(ViewerScript, TwoDragsOnScanNetShowLabelColoursAndSaveTheUserLabels)
+{
+    VDBPAINT_REQUIRE_DATA("scannet-scene0000/scene0000_00.labels.ply");
+    TempDir dir;
+    const std::filesystem::path ply = sharedData() / "scannet-scene0000" / "scene0000_00.labels.ply";
+    const CliResult imported = runCli(dir.path, "import " + quote(ply) + " -o s00.vdb --classes " +
+                                                    quote(sharedData() / "scannet-scene0000" / "nyu40-classes.txt"));
+    ASSERT_EQ(imported.rc, 0) << imported.all();
+    // The default camera frames the room from above; the floor and a bed are near the centre.
+    writeText(dir.path / "events.txt", "key c\nkey c\nscreenshot before.png\nclass 2\npaint 300 600 330 600 360 600 390 600\n"
+                                       "class 4\npaint 470 560 490 560 510 560\nwait 1000\nscreenshot after.png\n");
+    const CliResult r = runViewer(dir.path, "s00.vdb --events events.txt --save painted.vdb");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    std::printf("%s", r.out.c_str());
+    const cv::Mat before = cv::imread((dir.path / "before.png").string()), after = cv::imread((dir.path / "after.png").string());
+    ASSERT_FALSE(after.empty());
+    // Labels display: unlabelled surfaces are grey; the strokes and what spread from them are not.
+    const int colouredBefore = colouredPixels(before), colouredAfter = colouredPixels(after);
+    std::printf("label-coloured pixels: %d before the strokes, %d after\n", colouredBefore, colouredAfter);
+    EXPECT_GT(colouredAfter, colouredBefore + 2000);
+    const Scene painted = Scene::load(dir.path / "painted.vdb");
+    ASSERT_TRUE(painted.userLabel);
+    EXPECT_GT(painted.userLabel->activeVoxelCount(), 50u);
+    std::set<int> classes;
+    for (auto it = painted.userLabel->cbeginValueOn(); it; ++it) classes.insert(*it);
+    EXPECT_EQ(classes, (std::set<int>{2, 4}));
+}

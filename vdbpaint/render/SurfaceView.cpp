@@ -1,0 +1,159 @@
+#include "vdbpaint/render/SurfaceView.h"
+
+#include "vdbpaint/core/Palette.h"
+#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/render/RayCaster.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <array>
+#include <cmath>
+
+namespace vdbpaint {
+
+namespace {
+
+/// The camera at 1 / scale resolution: pixel centres map to pixel centres.
+Intrinsics scaled(const Intrinsics& k, int scale)
+{
+    Intrinsics low = k;
+    const double s = 1.0 / scale;
+    low.fx = k.fx * s;
+    low.fy = k.fy * s;
+    low.cx = (k.cx + 0.5) * s - 0.5;
+    low.cy = (k.cy + 0.5) * s - 0.5;
+    low.width = (k.width + scale - 1) / scale;
+    low.height = (k.height + scale - 1) / scale;
+    return low;
+}
+
+const cv::Vec3b kBackdrop(40, 40, 48);
+constexpr uint8_t kUnlabelledGrey = 150;
+
+} // namespace
+
+SurfaceView::SurfaceView(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld, int scale,
+                         const RayCastOptions& options, bool link)
+    : mCamera(camera), mLow(scaled(camera, std::max(1, scale))), mPose(cameraToWorld), mScale(std::max(1, scale))
+{
+    const RenderedView r = rayCast(scene, mLow, mPose, nullptr, options);
+    mDepth = r.depth;
+    mColour = r.color;
+    mShade = cv::Mat::zeros(mLow.height, mLow.width, CV_8UC1);
+    const Eigen::Matrix3d rot = mPose.linear();
+    tbb::parallel_for(tbb::blocked_range<int>(0, mLow.height), [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v)
+            for (int u = 0; u < mLow.width; ++u) {
+                if (mDepth.at<float>(v, u) <= 0) continue;
+                const cv::Vec3b n8 = r.normal.at<cv::Vec3b>(v, u);
+                const Eigen::Vector3d n(n8[0] / 127.5 - 1.0, n8[1] / 127.5 - 1.0, n8[2] / 127.5 - 1.0);
+                const Eigen::Vector3d ray = (rot * Eigen::Vector3d((u - mLow.cx) / mLow.fx, (v - mLow.cy) / mLow.fy, 1.0)).normalized();
+                // A headlight: surfaces facing the camera are bright, grazing ones darker.
+                const double lambert = std::abs(n.normalized().dot(ray));
+                mShade.at<uint8_t>(v, u) = static_cast<uint8_t>(std::lround(255.0 * (0.3 + 0.7 * lambert)));
+            }
+    });
+    mSurfacePixels = static_cast<size_t>(cv::countNonZero(mDepth));
+    if (link) relink(scene);
+    else mQ.assign(size_t(mLow.width) * size_t(mLow.height), nullptr);
+}
+
+void SurfaceView::relink(const Scene& scene)
+{
+    mQ.assign(size_t(mLow.width) * size_t(mLow.height), nullptr);
+    if (!scene.labelQ) return;
+    const openvdb::Int64Tree& qTree = scene.labelQ->tree();
+    tbb::parallel_for(tbb::blocked_range<int>(0, mLow.height), [&](const tbb::blocked_range<int>& rows) {
+        openvdb::tree::ValueAccessor<const openvdb::Int64Tree> acc(qTree);
+        for (int v = rows.begin(); v < rows.end(); ++v)
+            for (int u = 0; u < mLow.width; ++u) {
+                const float d = mDepth.at<float>(v, u);
+                if (d <= 0) continue;
+                const Eigen::Vector3d p = mPose * Eigen::Vector3d((u - mLow.cx) / mLow.fx * d, (v - mLow.cy) / mLow.fy * d, d);
+                const openvdb::Coord ijk = openvdb::Coord::round(scene.transform()->worldToIndex(openvdb::Vec3d(p.x(), p.y(), p.z())));
+                const openvdb::Int64Tree::LeafNodeType* leaf = acc.probeConstLeaf(ijk);
+                if (!leaf) continue;
+                const openvdb::Index i = leaf->coordToOffset(ijk);
+                if (leaf->isValueOn(i)) mQ[size_t(v) * size_t(mLow.width) + size_t(u)] = leaf->buffer().data() + i;
+            }
+    });
+}
+
+cv::Mat SurfaceView::compose(const Scene& scene, DisplayMode mode, const std::bitset<256>& hidden) const
+{
+    std::array<cv::Vec3b, 256> palette;
+    for (int id = 0; id < 256; ++id) {
+        const ClassInfo* info = scene.classes.find(id);
+        const std::array<uint8_t, 3> c = info ? info->color : defaultClassColor(id);
+        palette[id] = cv::Vec3b(c[0], c[1], c[2]);
+    }
+    cv::Mat out(mCamera.height, mCamera.width, CV_8UC3);
+    tbb::parallel_for(tbb::blocked_range<int>(0, mCamera.height, 16), [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v) {
+            const int lv = v / mScale;
+            cv::Vec3b* row = out.ptr<cv::Vec3b>(v);
+            const float* depth = mDepth.ptr<float>(lv);
+            const cv::Vec3b* colour = mColour.ptr<cv::Vec3b>(lv);
+            const uint8_t* shade = mShade.ptr<uint8_t>(lv);
+            const int64_t* const* q = mQ.data() + size_t(lv) * size_t(mLow.width);
+            for (int u = 0; u < mCamera.width; ++u) {
+                const int lu = u / mScale;
+                if (depth[lu] <= 0) {
+                    row[u] = kBackdrop;
+                    continue;
+                }
+                int id = 0;
+                if (mode != DisplayMode::Colour && q[lu]) id = std::max(0, ClassDistribution::unpack(*q[lu]).top());
+                const bool labelled = id > 0 && !hidden[size_t(id)];
+                const int s = shade[lu];
+                if (mode == DisplayMode::Labels) {
+                    const cv::Vec3b c = labelled ? palette[size_t(id)] : cv::Vec3b(kUnlabelledGrey, kUnlabelledGrey, kUnlabelledGrey);
+                    row[u] = cv::Vec3b(uint8_t(c[0] * s / 255), uint8_t(c[1] * s / 255), uint8_t(c[2] * s / 255));
+                }
+                else if (mode == DisplayMode::Blend && labelled) {
+                    const cv::Vec3b c = palette[size_t(id)], f = colour[lu];
+                    row[u] = cv::Vec3b(uint8_t((f[0] + c[0] * s / 255) / 2), uint8_t((f[1] + c[1] * s / 255) / 2),
+                                       uint8_t((f[2] + c[2] * s / 255) / 2));
+                }
+                else row[u] = colour[lu];
+            }
+        }
+    });
+    return out;
+}
+
+std::optional<Eigen::Vector3d> SurfaceView::pick(double u, double v) const
+{
+    const int lu = static_cast<int>(std::floor((u + 0.5) / mScale)), lv = static_cast<int>(std::floor((v + 0.5) / mScale));
+    if (lu < 0 || lv < 0 || lu >= mLow.width || lv >= mLow.height) return std::nullopt;
+    const float d = mDepth.at<float>(lv, lu);
+    if (d <= 0) return std::nullopt;
+    return mPose * Eigen::Vector3d((lu - mLow.cx) / mLow.fx * d, (lv - mLow.cy) / mLow.fy * d, d);
+}
+
+bool SurfaceView::sees(const Scene& scene, const openvdb::Coord& ijk, double tolerance) const
+{
+    const openvdb::Vec3d w = scene.transform()->indexToWorld(ijk);
+    const Eigen::Vector3d world(w.x(), w.y(), w.z());
+    const Eigen::Vector3d c = mPose.inverse() * world;
+    if (c.z() <= 0) return false;
+    const int u = static_cast<int>(std::lround(mLow.fx * c.x() / c.z() + mLow.cx));
+    const int v = static_cast<int>(std::lround(mLow.fy * c.y() / c.z() + mLow.cy));
+    if (u < 0 || v < 0 || u >= mLow.width || v >= mLow.height) return false;
+    const float d = mDepth.at<float>(v, u);
+    if (d <= 0 || std::abs(c.z() - d) > tolerance) return false;
+    const openvdb::FloatGrid::ConstAccessor acc = scene.sdf->getConstAccessor();
+    const auto at = [&](int dx, int dy, int dz) { return acc.getValue(ijk.offsetBy(dx, dy, dz)); };
+    const Eigen::Vector3d gradient(at(1, 0, 0) - at(-1, 0, 0), at(0, 1, 0) - at(0, -1, 0), at(0, 0, 1) - at(0, 0, -1));
+    // The sdf grows towards the camera on a surface that faces it.
+    return gradient.dot(mPose.translation() - world) > 0;
+}
+
+std::function<bool(const openvdb::Coord&)> SurfaceView::visibleVoxels(const Scene& scene) const
+{
+    const double tolerance = 2.5 * scene.voxelSize();
+    return [this, &scene, tolerance](const openvdb::Coord& ijk) { return sees(scene, ijk, tolerance); };
+}
+
+} // namespace vdbpaint

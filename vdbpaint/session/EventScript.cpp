@@ -1,0 +1,116 @@
+#include "vdbpaint/session/EventScript.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/session/PaintSession.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace vdbpaint {
+
+namespace {
+
+double number(const std::string& word, const std::string& where)
+{
+    size_t used = 0;
+    double v = 0;
+    try {
+        v = std::stod(word, &used);
+    }
+    catch (const std::exception&) {
+        used = 0;
+    }
+    if (used != word.size() || !std::isfinite(v)) throw InputError(fmt::format("{}: '{}' is not a number", where, word));
+    return v;
+}
+
+} // namespace
+
+std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& source, const std::filesystem::path& baseDir)
+{
+    using Kind = ScriptEvent::Kind;
+    std::vector<ScriptEvent> events;
+    int lineNo = 0;
+    for (std::string line; std::getline(in, line);) {
+        ++lineNo;
+        if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
+        std::istringstream words(line);
+        std::string keyword;
+        if (!(words >> keyword)) continue;
+        const std::string where = fmt::format("{}:{}", source, lineNo);
+        std::vector<std::string> args;
+        for (std::string w; words >> w;) args.push_back(w);
+        ScriptEvent e;
+        e.line = lineNo;
+        const auto expect = [&](size_t n) {
+            if (args.size() != n)
+                throw InputError(fmt::format("{}: '{}' takes {} value{}, got {}", where, keyword, n, n == 1 ? "" : "s", args.size()));
+        };
+        if (keyword == "class") {
+            expect(1);
+            e.kind = Kind::Class;
+            const double id = number(args[0], where);
+            if (id < 1 || id > 255 || id != std::floor(id)) throw InputError(fmt::format("{}: class id must be 1..255", where));
+            e.classId = static_cast<int>(id);
+        }
+        else if (keyword == "paint" || keyword == "erase" || keyword == "lasso") {
+            e.kind = keyword == "paint" ? Kind::Paint : keyword == "erase" ? Kind::Erase : Kind::Lasso;
+            if (args.empty() || args.size() % 2 != 0)
+                throw InputError(fmt::format("{}: '{}' takes pixel pairs x y, got {} values", where, keyword, args.size()));
+            for (size_t i = 0; i < args.size(); i += 2) e.pixels.emplace_back(number(args[i], where), number(args[i + 1], where));
+            if (e.kind == Kind::Lasso && e.pixels.size() < 3) throw InputError(fmt::format("{}: a lasso needs at least 3 points", where));
+        }
+        else if (keyword == "key") {
+            expect(1);
+            e.kind = Kind::Key;
+            e.text = args[0];
+        }
+        else if (keyword == "type") {
+            if (args.empty()) throw InputError(fmt::format("{}: 'type' needs text", where));
+            e.kind = Kind::Type;
+            for (size_t i = 0; i < args.size(); ++i) e.text += (i ? " " : "") + args[i];
+        }
+        else if (keyword == "mode") {
+            expect(1);
+            e.kind = Kind::Mode;
+            try {
+                parseMode(args[0]);
+            }
+            catch (const InputError& err) {
+                throw InputError(fmt::format("{}: {}", where, err.what()));
+            }
+            e.text = args[0];
+        }
+        else if (keyword == "radius" || keyword == "wait") {
+            expect(1);
+            e.kind = keyword == "radius" ? Kind::Radius : Kind::Wait;
+            e.value = number(args[0], where);
+            if (e.kind == Kind::Radius ? !(e.value > 0) : e.value < 0)
+                throw InputError(fmt::format("{}: '{}' must be {}", where, keyword, e.kind == Kind::Radius ? "positive" : ">= 0"));
+        }
+        else if (keyword == "screenshot" || keyword == "camera") {
+            expect(1);
+            e.kind = keyword == "screenshot" ? Kind::Screenshot : Kind::Camera;
+            const std::filesystem::path p(args[0]);
+            e.file = p.is_absolute() ? p : baseDir / p;
+        }
+        else
+            throw InputError(fmt::format("{}: unknown event '{}' (class, paint, erase, lasso, key, type, mode, radius, wait, "
+                                         "screenshot, camera)",
+                                         where, keyword));
+        events.push_back(std::move(e));
+    }
+    return events;
+}
+
+std::vector<ScriptEvent> readEventScript(const std::filesystem::path& file)
+{
+    std::ifstream in(file);
+    if (!in) throw InputError(fmt::format("{}: cannot read the events file", file.string()));
+    return parseEventScript(in, file.string(), file.parent_path());
+}
+
+} // namespace vdbpaint

@@ -1,0 +1,47 @@
+#pragma once
+/// @file EventScript.h
+/// @brief Scripted viewer sessions (`vdbpaint-viewer --events FILE`): user input replayed through
+/// the same interactor a mouse drives, for tests, demos and bug reports.
+///
+/// One event a line, `#` comments, blank lines ignored. Pixels are window pixels, x to the right,
+/// y down, (0, 0) the top-left pixel (as in a screenshot):
+/// - `class <id>`: choose the current class (must be in the class table).
+/// - `paint <x> <y> [<x> <y> ...]`: a left-button drag through the pixels (current class).
+/// - `erase <x> <y> [...]`: a right-button drag.
+/// - `lasso <x> <y> <x> <y> <x> <y> [...]`: an enclose gesture, a polygon of at least 3 pixels.
+/// - `key <name>`: a key press, e.g. `space`, `n`, `bracketright`, `ctrl+z`, `Return`.
+/// - `type <text>`: types the characters of @a text (e.g. a new class name after `key ctrl+n`).
+/// - `mode annotate|train|predict`.
+/// - `radius <metres>`: the brush radius.
+/// - `wait <ms>`: keeps rendering for that long, so propagation and training run.
+/// - `screenshot <FILE.png>`: writes the window (relative paths: against the events file's folder).
+/// - `camera <pose-file>`: a 4x4 camera-to-world matrix (x right, y down, z forward).
+
+#include <Eigen/Core>
+
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace vdbpaint {
+
+struct ScriptEvent {
+    enum class Kind { Class, Paint, Erase, Lasso, Key, Type, Mode, Radius, Wait, Screenshot, Camera };
+    Kind kind = Kind::Wait;
+    int classId = 0;                      ///< Class
+    std::vector<Eigen::Vector2d> pixels;  ///< Paint, Erase, Lasso
+    std::string text;                     ///< Key (name), Type, Mode (name)
+    double value = 0.0;                   ///< Radius (metres), Wait (ms)
+    std::filesystem::path file;           ///< Screenshot, Camera (resolved against the file's folder)
+    int line = 0;
+};
+
+/// @param source names the input in errors ("<source>:<line>: <problem>").
+/// @throw InputError for an unknown event, a wrong number of values, a non-numeric or negative
+/// value, a lasso with fewer than 3 points, an unknown mode.
+std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& source, const std::filesystem::path& baseDir);
+/// @throw InputError naming the file when it cannot be read or a line is bad.
+std::vector<ScriptEvent> readEventScript(const std::filesystem::path& file);
+
+} // namespace vdbpaint

@@ -1,0 +1,293 @@
+#include "vdbpaint/session/PaintSession.h"
+
+#include "vdbpaint/core/Error.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numeric>
+
+namespace vdbpaint {
+
+namespace {
+
+template <typename T>
+bool ready(const std::future<T>& f)
+{
+    return f.valid() && f.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+}
+
+/// At most this many mean-field iterations settle Q when a session opens.
+constexpr int kSettleIterations = 200;
+
+double msSince(std::chrono::steady_clock::time_point start)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+} // namespace
+
+const char* modeName(SessionMode mode)
+{
+    switch (mode) {
+    case SessionMode::Annotate: return "annotate";
+    case SessionMode::Train: return "train";
+    case SessionMode::Predict: return "predict";
+    }
+    return "?";
+}
+
+SessionMode parseMode(const std::string& name)
+{
+    for (SessionMode m : {SessionMode::Annotate, SessionMode::Train, SessionMode::Predict})
+        if (name == modeName(m)) return m;
+    throw InputError(fmt::format("unknown mode '{}' (annotate, train or predict)", name));
+}
+
+PaintSession::PaintSession(Scene scene, const SessionParams& params)
+    : mScene(std::move(scene)), mParams(params), mSolver(std::make_unique<MeanFieldSolver>(mScene, params.meanField))
+{
+    // A new solver schedules every leaf; settling it here keeps the steps of the first frames
+    // local (a whole-band step takes a quarter of a second on a room).
+    solveToConvergence(*mSolver, kSettleIterations);
+}
+
+PaintSession::~PaintSession()
+{
+    // Workers read the scene: they must finish before it goes.
+    pauseWorkers();
+    mTrainer.reset();
+}
+
+bool PaintSession::applyStroke(const Stroke& stroke, const VoxelFilter& keep, bool extendLast)
+{
+    ensureFresh();
+    UserLabelEdit edit = vdbpaint::applyStroke(mScene, *mSolver, stroke, keep);
+    if (stroke.kind == Stroke::Kind::Enclose) {
+        mUnsaved = mLabelsChangedSinceSnapshot = true;
+        return true;
+    }
+    if (edit.changes.empty()) return false;
+    if (extendLast && !mUndo.empty()) {
+        // Segments of one drag paint one class (or erase), so no voxel changes twice.
+        auto& last = mUndo.back().changes;
+        last.insert(last.end(), edit.changes.begin(), edit.changes.end());
+        std::stable_sort(last.begin(), last.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+    }
+    else
+        mUndo.push_back(std::move(edit));
+    mRedo.clear();
+    mUnsaved = mLabelsChangedSinceSnapshot = true;
+    return true;
+}
+
+bool PaintSession::undo()
+{
+    if (mUndo.empty()) return false;
+    undoStroke(mScene, *mSolver, mUndo.back());
+    mRedo.push_back(std::move(mUndo.back()));
+    mUndo.pop_back();
+    mUnsaved = mLabelsChangedSinceSnapshot = true;
+    return true;
+}
+
+bool PaintSession::redo()
+{
+    if (mRedo.empty()) return false;
+    redoStroke(mScene, *mSolver, mRedo.back());
+    mUndo.push_back(std::move(mRedo.back()));
+    mRedo.pop_back();
+    mUnsaved = mLabelsChangedSinceSnapshot = true;
+    return true;
+}
+
+int PaintSession::addClass(const std::string& name)
+{
+    const int id = mScene.classes.add(name);
+    mUnsaved = true;
+    return id;
+}
+
+std::string PaintSession::setMode(SessionMode mode)
+{
+    ensureFresh();
+    mMode = mode;
+    switch (mode) {
+    case SessionMode::Annotate: return "annotate: strokes spread by mean-field";
+    case SessionMode::Train: {
+        startTraining();
+        if (!mSampler || mSampler->classCount() == 0) return "train: nothing is labelled yet; paint some strokes first";
+        const std::vector<size_t> sizes = mSampler->classSizes();
+        return fmt::format("train: learning {} classes from {} labelled voxels", mSampler->classCount(),
+                           std::accumulate(sizes.begin(), sizes.end(), size_t(0)));
+    }
+    case SessionMode::Predict:
+        if (!hasForest()) return "predict: no forest yet; train first";
+        return "predict: the forest labels what nobody painted";
+    }
+    return {};
+}
+
+const VoxelOrientedPatch& PaintSession::features()
+{
+    if (!mFeatures) {
+        mFrame = estimateSceneFrame(mScene, mParams.up);
+        mFeatures = std::make_unique<VoxelOrientedPatch>(mScene, *mFrame);
+    }
+    return *mFeatures;
+}
+
+void PaintSession::startTraining()
+{
+    // The snapshot: MPM labels of Q, user strokes included (clamped in Q).
+    mSolver->writeLabels();
+    TrainingSamplerParams sp;
+    sp.perClass = mParams.perClass;
+    sp.seed = mParams.forest.seed + 104729 * (mSamplesQueued + 1);
+    auto sampler = std::make_shared<TrainingSampler>(*mScene.label, sp);
+    mLabelsTaken = std::chrono::steady_clock::now();
+    mLabelsChangedSinceSnapshot = false;
+    if (sampler->classCount() == 0) return;
+    const std::vector<size_t> sizes = sampler->classSizes();
+    const double total = static_cast<double>(std::accumulate(sizes.begin(), sizes.end(), size_t(0)));
+    mClassPrior.clear();
+    for (size_t n : sizes) mClassPrior.push_back(static_cast<float>(double(n) / total));
+    mSampler = std::move(sampler);
+    if (!mTrainer) {
+        const VoxelOrientedPatch& f = features();
+        mTrainer = std::make_unique<BackgroundTrainer>(StreamingForest(FeatureSchema{f.dimension(), f.pairable()}, mParams.forest),
+                                                       mParams.trainerThreads);
+    }
+}
+
+void PaintSession::pollTraining(TickReport& report)
+{
+    if (ready(mNextBatch)) {
+        SampleBatch batch = mNextBatch.get();
+        mSamplesQueued += batch.size();
+        mTrainer->enqueue(std::move(batch));
+    }
+    if (mMode != SessionMode::Train || mPaused || !mSampler || mNextBatch.valid() || mTrainer->pending() > 0) return;
+    if (mLabelsChangedSinceSnapshot && msSince(mLabelsTaken) > 1e3 * mParams.labelRefreshSeconds) {
+        startTraining();
+        report.message = fmt::format("train: labels retaken ({} classes)", mSampler->classCount());
+    }
+    const VoxelOrientedPatch* f = &features();
+    mNextBatch = std::async(std::launch::async, [sampler = mSampler, f] {
+        const LabelledVoxels draw = sampler->draw();
+        SampleBatch batch;
+        batch.dimension = f->dimension();
+        batch.features.resize(draw.size() * size_t(batch.dimension));
+        f->compute(draw.voxels, batch.features.data());
+        batch.labels = draw.labels;
+        return batch;
+    });
+}
+
+void PaintSession::pollPrediction(TickReport& report)
+{
+    if (ready(mNextPrediction)) {
+        const openvdb::Int64Grid::Ptr predictions = mNextPrediction.get();
+        mScene.forestLabel = predictionLabels(*predictions, mScene);
+        blendPredictions(mScene, *predictions, mParams.gamma);
+        auto unaries = std::make_shared<ForestUnaries>(predictions, static_cast<int>(mScene.classes.size()), mParams.unaryWeight);
+        mSolver->replaceUnarySource(mForestUnaries, unaries);
+        mForestUnaries = unaries.get();
+        ++mPredictions;
+        mUnsaved = true;
+        report.qChanged = report.topologyChanged = true;
+        report.message = fmt::format("predict: {} voxels labelled by the forest", predictions->activeVoxelCount());
+    }
+    if (mMode != SessionMode::Predict || mPaused || mNextPrediction.valid() || !hasForest()) return;
+    std::shared_ptr<const StreamingForest> forest = mTrainer->snapshot();
+    if (forest == mPredictedWith && !mGeometryChangedSincePrediction) return;
+    ensureFresh();
+    mPredictedWith = forest;
+    mGeometryChangedSincePrediction = false;
+    // The worker sees the user labels as they are now; painting goes on meanwhile.
+    Scene view = mScene;
+    view.userLabel = mScene.userLabel ? mScene.userLabel->deepCopy() : nullptr;
+    const VoxelOrientedPatch* f = &features();
+    mNextPrediction = std::async(std::launch::async, [view = std::move(view), forest, f, prior = mClassPrior] {
+        return predictBand(view, *f, *forest, nullptr, prior);
+    });
+}
+
+TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector3d>& focus)
+{
+    TickReport report;
+    const auto start = std::chrono::steady_clock::now();
+    if (mStale && !mPaused && (mScene.userLabel || mForestUnaries) && msSince(mLastRefresh) > 1000.0) ensureFresh();
+    report.topologyChanged = mTopologyPending;
+    mTopologyPending = false;
+    if (mTrainer || mMode == SessionMode::Train) pollTraining(report);
+    if (mTrainer) pollPrediction(report);
+    double stepMs = 0;
+    while (true) {
+        const auto s0 = std::chrono::steady_clock::now();
+        MeanFieldStepStats s;
+        if (focus) {
+            const openvdb::Vec3d c = mScene.transform()->worldToIndex(openvdb::Vec3d(focus->x(), focus->y(), focus->z()));
+            const openvdb::Coord centre = openvdb::Coord::round(c);
+            s = mSolver->step(openvdb::CoordBBox(centre.offsetBy(-mFocusHalfWidth), centre.offsetBy(mFocusHalfWidth)));
+        }
+        else
+            s = mSolver->step();
+        if (s.leavesVisited == 0) break;
+        const double ms = msSince(s0);
+        stepMs += ms;
+        if (focus) { // the box follows the budget: half of it per step
+            if (ms > 0.5 * budgetMs) mFocusHalfWidth = std::max(8, mFocusHalfWidth * 3 / 4);
+            else if (ms < 0.25 * budgetMs) mFocusHalfWidth = std::min(512, mFocusHalfWidth * 5 / 4);
+        }
+        ++report.steps;
+        report.changedLabels += s.changedLabels;
+        report.qChanged = report.qChanged || s.voxelsUpdated > 0;
+        if (s.changedLabels == 0 && s.largestChange <= mSolver->params().tolerance) break;
+        if (msSince(start) >= budgetMs) break;
+    }
+    if (report.steps) report.msPerStep = stepMs / report.steps;
+    if (report.changedLabels) mLabelsChangedSinceSnapshot = true;
+    return report;
+}
+
+void PaintSession::pauseWorkers()
+{
+    mPaused = true;
+    if (mNextBatch.valid()) mNextBatch.wait();
+    if (mNextPrediction.valid()) mNextPrediction.wait();
+    if (mTrainer) mTrainer->waitIdle();
+}
+
+void PaintSession::resumeWorkers(bool geometryChanged)
+{
+    if (geometryChanged) mStale = mGeometryChangedSincePrediction = true;
+    mPaused = false;
+}
+
+void PaintSession::ensureFresh()
+{
+    if (!mStale) return;
+    // Workers read the features being refreshed.
+    if (mNextBatch.valid()) mNextBatch.wait();
+    if (mNextPrediction.valid()) mNextPrediction.wait();
+    mSolver->refresh();
+    if (mFeatures) mFeatures->refresh();
+    mStale = false;
+    mTopologyPending = true;
+    mLastRefresh = std::chrono::steady_clock::now();
+}
+
+size_t PaintSession::trainingUpdates() const { return mTrainer ? mTrainer->published() : 0; }
+
+bool PaintSession::hasForest() const { return mTrainer && mTrainer->published() > 0; }
+
+void PaintSession::save(const std::filesystem::path& file, bool autosave)
+{
+    ensureFresh();
+    mSolver->writeLabels();
+    mScene.save(file);
+    if (!autosave) mUnsaved = false;
+}
+
+} // namespace vdbpaint
