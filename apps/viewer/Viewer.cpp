@@ -1050,7 +1050,10 @@ int Viewer::runScript(const std::vector<ScriptEvent>& events)
 {
     mInteractor->Initialize();
     render();
-    for (const ScriptEvent& e : events) runEvent(e);
+    for (const ScriptEvent& e : events) {
+        runEvent(e);
+        if (mQuit) return 0; // the user quit (q, then y or n at the unsaved-strokes prompt)
+    }
     if (mSaveAtExit) save(false);
     return 0;
 }

@@ -88,6 +88,28 @@ TEST(PaintSession, AFocusedTickLeavesFarLeavesForLater)
     EXPECT_EQ(qClass(session.scene(), 30, 30), 2);
 }
 
+TEST(PaintSession, StepsTooLongForTheBudgetAreSlicedAndStillConverge)
+{
+    const auto run = [](double budgetMs, size_t* mostLeaves) {
+        auto session = std::make_unique<PaintSession>(slabScene(), SessionParams{});
+        session->applyStroke(paintAt(1, {{-0.2, 0.0, 0.0}}));
+        session->applyStroke(paintAt(2, {{0.2, 0.0, 0.0}}));
+        *mostLeaves = 0;
+        for (int i = 0, idle = 0; i < 5000 && idle < 200; ++i) {
+            const TickReport r = session->tick(budgetMs);
+            idle = r.steps ? 0 : idle + 1;
+            if (i > 20) *mostLeaves = std::max(*mostLeaves, r.leavesVisited);
+        }
+        return session;
+    };
+    size_t wholeLeaves = 0, slicedLeaves = 0;
+    const auto whole = run(1000.0, &wholeLeaves);
+    const auto sliced = run(1e-4, &slicedLeaves); // every step is "too long": the slabs multiply
+    EXPECT_LT(slicedLeaves, wholeLeaves) << "sliced ticks visit part of the band";
+    for (const auto& [x, y] : {std::pair{-35, -30}, {-5, 20}, {5, -20}, {35, 30}})
+        EXPECT_EQ(qClass(sliced->scene(), x, y), qClass(whole->scene(), x, y)) << x << "," << y;
+}
+
 TEST(PaintSession, SavesAtomicallyWithLabels)
 {
     TempDir dir;

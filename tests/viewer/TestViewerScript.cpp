@@ -86,6 +86,40 @@ TEST(ViewerScript, UndoAndRedoKeysAndAMissingSceneAreHandled)
     EXPECT_NE(missing.out.find("nothing-here.vdb"), std::string::npos) << missing.out;
 }
 
+TEST(ViewerScript, QuittingWithUnsavedStrokesAsksFirst)
+{
+    TempDir dir;
+    writePose(dir.path / "front.pose", slabPose());
+    for (const std::string answer : {"n", "y"}) {
+        slabScene().save(dir.path / "slab.vdb");
+        writeText(dir.path / "events.txt", "camera front.pose\nclass 1\npaint 200 120\nkey q\nkey " + answer + "\nclass 2\n");
+        ASSERT_EQ(runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt").rc, 0);
+        const Scene after = Scene::load(dir.path / "slab.vdb");
+        const size_t labelled = after.userLabel ? after.userLabel->activeVoxelCount() : 0;
+        if (answer == "n") EXPECT_EQ(labelled, 0u) << "n quits without saving";
+        else EXPECT_GT(labelled, 0u) << "y saves to the volume, then quits";
+    }
+}
+
+TEST(ViewerScript, UnsavedStrokesAreAutosavedBesideTheVolume)
+{
+    TempDir dir;
+    slabScene().save(dir.path / "slab.vdb");
+    writePose(dir.path / "front.pose", slabPose());
+    writeText(dir.path / "events.txt", "camera front.pose\nclass 1\npaint 200 120\nwait 600\n");
+    ASSERT_EQ(runViewer(dir.path, "slab.vdb --size 320x240 --autosave-minutes 0.005 --events events.txt").rc, 0);
+    ASSERT_TRUE(std::filesystem::exists(dir.path / "slab.autosave.vdb"));
+    const Scene autosaved = Scene::load(dir.path / "slab.autosave.vdb");
+    ASSERT_TRUE(autosaved.userLabel);
+    EXPECT_GT(autosaved.userLabel->activeVoxelCount(), 0u);
+    const Scene original = Scene::load(dir.path / "slab.vdb");
+    EXPECT_FALSE(original.userLabel && original.userLabel->activeVoxelCount() > 0) << "an autosave leaves the volume as it was";
+    // The next session says that there is something to recover.
+    writeText(dir.path / "none.txt", "wait 10\n");
+    const CliResult next = runViewer(dir.path, "slab.vdb --size 320x240 --events none.txt");
+    EXPECT_NE(next.out.find("recover"), std::string::npos) << next.out;
+}
+
 TEST(ViewerScript, ABadEventLineIsAnErrorBeforeAnyWindowOpens)
 {
     TempDir dir;

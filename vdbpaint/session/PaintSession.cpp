@@ -231,16 +231,30 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
             const openvdb::Coord centre = openvdb::Coord::round(c);
             s = mSolver->step(openvdb::CoordBBox(centre.offsetBy(-mFocusHalfWidth), centre.offsetBy(mFocusHalfWidth)));
         }
+        else if (mSlabs > 1) {
+            s = mSolver->step(slab(mNextSlab));
+            mNextSlab = (mNextSlab + 1) % mSlabs;
+            // An empty slab is no reason to stop: the next ones may hold scheduled leaves.
+            if (s.leavesVisited == 0 && mNextSlab != 0) continue;
+        }
         else
             s = mSolver->step();
         if (s.leavesVisited == 0) break;
         const double ms = msSince(s0);
         stepMs += ms;
-        if (focus) { // the box follows the budget: half of it per step
+        // Half the budget per step: the focus box or the slabs follow the measured time.
+        if (focus) {
             if (ms > 0.5 * budgetMs) mFocusHalfWidth = std::max(8, mFocusHalfWidth * 3 / 4);
             else if (ms < 0.25 * budgetMs) mFocusHalfWidth = std::min(512, mFocusHalfWidth * 5 / 4);
         }
+        else if (ms > 0.5 * budgetMs && mSlabs < 64) {
+            mSlabs *= 2;
+            mNextSlab = 0;
+        }
+        else if (ms < 0.1 * budgetMs && mSlabs > 1 && mNextSlab == 0)
+            mSlabs /= 2;
         ++report.steps;
+        report.leavesVisited += s.leavesVisited;
         report.changedLabels += s.changedLabels;
         report.qChanged = report.qChanged || s.voxelsUpdated > 0;
         if (s.changedLabels == 0 && s.largestChange <= mSolver->params().tolerance) break;
@@ -249,6 +263,18 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
     if (report.steps) report.msPerStep = stepMs / report.steps;
     if (report.changedLabels) mLabelsChangedSinceSnapshot = true;
     return report;
+}
+
+openvdb::CoordBBox PaintSession::slab(int index) const
+{
+    openvdb::CoordBBox box = mScene.labelQ ? mScene.labelQ->evalActiveVoxelBoundingBox() : openvdb::CoordBBox();
+    if (box.empty()) return box;
+    const int axis = static_cast<int>(box.maxExtent());
+    const int lo = box.min()[axis], extent = box.max()[axis] - lo + 1;
+    openvdb::Coord a = box.min(), b = box.max();
+    a[axis] = lo + int(int64_t(extent) * index / mSlabs);
+    b[axis] = lo + int(int64_t(extent) * (index + 1) / mSlabs) - 1;
+    return openvdb::CoordBBox(a, b);
 }
 
 void PaintSession::pauseWorkers()

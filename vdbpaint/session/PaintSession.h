@@ -63,6 +63,7 @@ struct SessionParams {
 /// What a tick did.
 struct TickReport {
     int steps = 0;               ///< mean-field steps run
+    size_t leavesVisited = 0;    ///< leaves they computed
     double msPerStep = 0.0;      ///< their mean duration
     size_t changedLabels = 0;    ///< MPM labels changed by them
     bool qChanged = false;       ///< Q changed: redraw labels
@@ -106,7 +107,10 @@ public:
     /// scheduled) and the bookkeeping of the current mode. Call it once per rendered frame.
     /// With @a focus (world metres, e.g. the brush while the user paints) the steps are restricted
     /// to a box around it, sized so that a step fits the budget (a step over a whole room's
-    /// flood front takes tens of milliseconds); the rest stays scheduled for later ticks.
+    /// flood front takes tens of milliseconds); the rest stays scheduled for later ticks. Without
+    /// it, a step that would not fit the budget (after a prediction every band voxel changes) is
+    /// sliced: the band's bounds are cut into slabs along their longest side and each tick steps
+    /// the next slab, so a full sweep takes several frames but no frame stalls.
     TickReport tick(double budgetMs, const std::optional<Eigen::Vector3d>& focus = std::nullopt);
 
     /// Waits for the worker threads' current jobs (they read the sdf and colour grids) and keeps
@@ -149,7 +153,10 @@ private:
     bool mTopologyPending = false;  ///< a refresh changed Q's topology; the next tick reports it
     std::chrono::steady_clock::time_point mLastRefresh;
     int mFocusHalfWidth = 32;       ///< voxels; adapted to the budget
+    int mSlabs = 1, mNextSlab = 0;  ///< slicing of unfocused steps, adapted to the budget
     void ensureFresh();
+    /// Slab @a index of mSlabs of the band's bounds.
+    openvdb::CoordBBox slab(int index) const;
 
     // Learning.
     std::optional<SceneFrame> mFrame;
