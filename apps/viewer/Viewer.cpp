@@ -273,6 +273,17 @@ void Viewer::buildWindow()
     lineActor(mRing, mRingActor, 1, 1, 1);
     lineActor(mFrustum, mFrustumActor, 1.0, 0.85, 0.1);
 
+    // The lasso being drawn, in display pixels.
+    mLasso = vtkSmartPointer<vtkPolyData>::New();
+    vtkNew<vtkPolyDataMapper2D> lassoMapper;
+    lassoMapper->SetInputData(mLasso);
+    mLassoActor = vtkSmartPointer<vtkActor2D>::New();
+    mLassoActor->SetMapper(lassoMapper);
+    mLassoActor->GetProperty()->SetColor(1.0, 0.85, 0.1);
+    mLassoActor->GetProperty()->SetLineWidth(2.0);
+    mLassoActor->VisibilityOff();
+    mOverlay->AddActor2D(mLassoActor);
+
     mStatus = vtkSmartPointer<vtkTextActor>::New();
     mStatus->GetTextProperty()->SetFontSize(15);
     mStatus->GetTextProperty()->SetFontFamilyToCourier();
@@ -672,14 +683,35 @@ void Viewer::beginDrag(int x, int y, bool erase)
     beforeRender();
     takePendingView(true);
     if (mView->scale() > 1) refreshView(1);
-    if (mDrag.lasso) mDrag.polygon.push_back(imagePixel(x, y));
+    if (mDrag.lasso) {
+        mDrag.polygon.push_back(imagePixel(x, y));
+        updateLasso();
+    }
     else paintSegment(x, y);
 }
 
 void Viewer::dragTo(int x, int y)
 {
-    if (mDrag.lasso) mDrag.polygon.push_back(imagePixel(x, y));
+    if (mDrag.lasso) {
+        mDrag.polygon.push_back(imagePixel(x, y));
+        updateLasso();
+    }
     else paintSegment(x, y);
+}
+
+void Viewer::updateLasso()
+{
+    vtkNew<vtkPoints> points;
+    vtkNew<vtkCellArray> line;
+    line->InsertNextCell(vtkIdType(mDrag.polygon.size()) + 1);
+    for (size_t i = 0; i <= mDrag.polygon.size(); ++i) {
+        const auto [x, y] = displayPixel(mDrag.polygon[i % mDrag.polygon.size()]);
+        line->InsertCellPoint(points->InsertNextPoint(x, y, 0));
+    }
+    mLasso->SetPoints(points);
+    mLasso->SetLines(line);
+    mLasso->Modified();
+    mLassoActor->VisibilityOn();
 }
 
 void Viewer::paintSegment(int x, int y)
@@ -728,6 +760,7 @@ void Viewer::endDrag()
         }
     }
     mDrag = Drag{};
+    mLassoActor->VisibilityOff();
 }
 
 void Viewer::hover(int x, int y)
@@ -963,7 +996,9 @@ void Viewer::frame()
     if (mLastTick.topologyChanged && mView) mView->relink(mSession->scene());
     if (mLastTick.qChanged) mImageStale = true;
     if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes) save(true);
-    render();
+    // An idle window is not redrawn: llvmpipe would spend a core on it.
+    const bool refining = mPendingView.valid() || (mView && mView->scale() > 1);
+    if (mImageStale || mViewStale || mTextDirty || mLastTick.steps > 0 || refining || mPlaying || mDrag.active) render();
 }
 
 int Viewer::runInteractive()

@@ -162,7 +162,9 @@ private:
     vtkSmartPointer<vtkRenderer> mBackground, mOverlay;
     vtkSmartPointer<vtkImageData> mImage, mInsetImage;
     vtkSmartPointer<vtkActor2D> mImageActor, mInsetActor;
-    vtkSmartPointer<vtkPolyData> mRing, mFrustum;
+    vtkSmartPointer<vtkPolyData> mRing, mFrustum, mLasso;
+    vtkSmartPointer<vtkActor2D> mLassoActor;
+    void updateLasso();
     vtkSmartPointer<vtkActor> mRingActor, mFrustumActor;
     vtkSmartPointer<vtkTextActor> mStatus, mHelp;
     std::vector<vtkSmartPointer<vtkTextActor>> mLegend;

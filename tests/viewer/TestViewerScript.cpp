@@ -120,6 +120,41 @@ TEST(ViewerScript, UnsavedStrokesAreAutosavedBesideTheVolume)
     EXPECT_NE(next.out.find("recover"), std::string::npos) << next.out;
 }
 
+TEST(ViewerScript, ALassoEnclosesWhatItSurrounds)
+{
+    TempDir dir;
+    slabScene().save(dir.path / "slab.vdb");
+    writePose(dir.path / "front.pose", slabPose());
+    // A stroke of class 2 on the blue half, then a lasso of class 1 around most of the red half
+    // (x < 0, the left of the image), then mean-field.
+    writeText(dir.path / "events.txt", "camera front.pose\nclass 2\npaint 250 120\nclass 1\nlasso 20 20 140 20 140 220 20 220\n"
+                                       "wait 500\n");
+    const CliResult r = runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save enclosed.vdb");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("enclosed"), std::string::npos) << r.out;
+    const Scene enclosed = Scene::load(dir.path / "enclosed.vdb");
+    ASSERT_TRUE(enclosed.label);
+    EXPECT_EQ(enclosed.label->tree().getValue(openvdb::Coord(-20, 0, 0)), 1);
+    EXPECT_EQ(enclosed.label->tree().getValue(openvdb::Coord(30, 0, 0)), 2) << "the blue half is outside the lasso";
+    // The enclosed voxels are not user labels: only the brush stroke is.
+    for (auto it = enclosed.userLabel->cbeginValueOn(); it; ++it) EXPECT_EQ(*it, 2);
+}
+
+TEST(ViewerScript, ReplaysASequenceFusingAsItPlaysAndPaintsOnIt)
+{
+    TempDir dir;
+    ASSERT_EQ(runCli(dir.path, "sample -o seq --frames 12").rc, 0);
+    writeText(dir.path / "events.txt", "key n\nkey n\nkey space\nwait 400\nkey space\nscreenshot playing.png\nclass 1\n"
+                                       "paint 150 120 170 120\nwait 200\n");
+    const CliResult r = runViewer(dir.path, "--sequence seq --voxel 0.02 --size 320x240 --events events.txt --save fused.vdb");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    const Scene fused = Scene::load(dir.path / "fused.vdb");
+    EXPECT_GT(fused.activeVoxelCount(), 10000u);
+    ASSERT_TRUE(fused.userLabel) << r.out;
+    EXPECT_GT(fused.userLabel->activeVoxelCount(), 0u);
+    EXPECT_FALSE(cv::imread((dir.path / "playing.png").string()).empty());
+}
+
 TEST(ViewerScript, ABadEventLineIsAnErrorBeforeAnyWindowOpens)
 {
     TempDir dir;
