@@ -14,7 +14,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libopenexr-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
-  libvtk9-dev gnuplot-nox xvfb xauth
+  libvtk9-dev libgl1-mesa-dri gnuplot-nox xvfb xauth
 )
 
 install_missing_packages() {

@@ -86,6 +86,22 @@ TEST(ViewerScript, UndoAndRedoKeysAndAMissingSceneAreHandled)
     EXPECT_NE(missing.out.find("nothing-here.vdb"), std::string::npos) << missing.out;
 }
 
+TEST(ViewerScript, ANewClassIsAddedByNameAndPainted)
+{
+    TempDir dir;
+    slabScene().save(dir.path / "slab.vdb");
+    writePose(dir.path / "front.pose", slabPose());
+    writeText(dir.path / "events.txt", "camera front.pose\nkey ctrl+n\ntype chair\nkey Return\npaint 200 120\nwait 100\n");
+    const CliResult r = runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save added.vdb");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    const Scene added = Scene::load(dir.path / "added.vdb");
+    const ClassInfo* chair = added.classes.find("chair");
+    ASSERT_NE(chair, nullptr) << added.classes.toText();
+    EXPECT_EQ(chair->id, 3);
+    ASSERT_TRUE(added.userLabel);
+    for (auto it = added.userLabel->cbeginValueOn(); it; ++it) EXPECT_EQ(*it, 3);
+}
+
 TEST(ViewerScript, QuittingWithUnsavedStrokesAsksFirst)
 {
     TempDir dir;
