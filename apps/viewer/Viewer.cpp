@@ -47,13 +47,6 @@ namespace {
 
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-double median(std::vector<double> v)
-{
-    if (v.empty()) return 0.0;
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-}
-
 /// Mean-field time per rendered frame: labels visibly spread while painting stays fluid.
 constexpr double kStepBudgetMs = 12.0;
 /// While the camera moves the surface is ray-cast at a coarser resolution sized to this.
@@ -318,6 +311,13 @@ void Viewer::buildWindow()
     timer->SetClientData(this);
     timer->SetCallback([](vtkObject*, unsigned long, void* self, void*) { static_cast<Viewer*>(self)->frame(); });
     mInteractor->AddObserver(vtkCommand::TimerEvent, timer);
+}
+
+double ViewerStats::median(std::vector<double> v)
+{
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
 }
 
 // --- camera -------------------------------------------------------------------------------------
@@ -595,7 +595,7 @@ void Viewer::updateText()
                                      current ? current->name : "?", 100.0 * mBrushRadius, displayName(mDisplay),
                                      mLassoTool ? " | lasso tool" : "");
     mFpsShown = Clock::now();
-    const double frameMs = median(std::vector<double>(mRecentFrameMs.begin(), mRecentFrameMs.end()));
+    const double frameMs = ViewerStats::median(std::vector<double>(mRecentFrameMs.begin(), mRecentFrameMs.end()));
     status += fmt::format("\n{:.0f} fps | mean-field {} steps, {:.1f} ms/step | {} voxels", frameMs > 0 ? 1e3 / frameMs : 0.0,
                           mLastTick.steps, mLastTick.msPerStep, scene.activeVoxelCount());
     if (mSession->trainingUpdates() || mSession->mode() != SessionMode::Annotate)

@@ -58,6 +58,7 @@ struct ViewerStats {
     std::vector<double> frameMs;        ///< all frame times
     std::vector<double> latencyMs;      ///< stroke to first rendered propagation
     std::vector<double> raycastMs;      ///< full-resolution ray-casts
+    static double median(std::vector<double> v);
 };
 
 class Viewer {

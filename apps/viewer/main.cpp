@@ -11,19 +11,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <cstdio>
-
-namespace {
-
-double median(std::vector<double> v)
-{
-    if (v.empty()) return 0.0;
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-}
-
-} // namespace
 
 int main(int argc, char** argv)
 {
@@ -32,6 +20,12 @@ int main(int argc, char** argv)
                  "boundaries (annotate), a forest learns the classes (train) and labels what nobody painted (predict).\n"
                  "Opens a volume from `vdbpaint fuse` or `vdbpaint import`, or replays an RGB-D sequence with --sequence, "
                  "fusing as it plays. Press ? in the window for the keys."};
+    app.footer("Events file (--events), one a line, # comments; pixels are window pixels, (0,0) top-left:\n"
+               "  class <id> | paint x y [x y ...] | erase x y [...] | lasso x y x y x y [...]\n"
+               "  key <name> (e.g. space, n, bracketright, ctrl+z, shift+3) | type <text> | mode annotate|train|predict\n"
+               "  radius <metres> | wait <ms> | screenshot <file.png> | camera <4x4 camera-to-world pose file>\n"
+               "A scripted run prints the median frame time while painting and the stroke-to-propagation latency.\n"
+               "Example: xvfb-run -a vdbpaint-viewer scene.vdb --events session.txt --save painted.vdb");
     viewer::ViewerOptions options;
     std::string scene, save, classes, events, size = "1024x768", up;
     cli::SequenceArgs seq;
@@ -39,8 +33,8 @@ int main(int argc, char** argv)
     app.add_option("--classes", classes, "Class table file (id name [r g b] a line); default: the volume's own");
     app.add_option("--save", save, "Where Ctrl+S saves (default: the volume itself; with --sequence, <folder name>.vdb); "
                                    "with --events, the volume written when the script ends");
-    app.add_option("--events", events, "Replay the user input of this file, then exit (see EventScript.h; runs off-screen, "
-                                       "still needs a display: use xvfb-run -a)");
+    app.add_option("--events", events, "Replay the user input of this file (format below), then exit; renders off-screen "
+                                       "but still needs a display: use xvfb-run -a");
     app.add_option("--size", size, "Window size WxH, pixels")->capture_default_str();
     app.add_option("--fov", options.verticalFovDegrees, "Vertical field of view, degrees")->check(CLI::Range(5.0, 150.0))->capture_default_str();
     app.add_option("--autosave-minutes", options.autosaveMinutes, "Autosave unsaved strokes to <save>.autosave.vdb this often (0: never)")
@@ -83,11 +77,11 @@ int main(int argc, char** argv)
         if (events.empty()) return view.runInteractive();
         const int rc = view.runScript(script);
         const viewer::ViewerStats& s = view.stats();
-        const double paintMs = median(s.paintFrameMs);
+        const double paintMs = viewer::ViewerStats::median(s.paintFrameMs);
         fmt::print("painting: {} frames, median {:.1f} ms/frame ({:.1f} fps); stroke to first propagation: median {:.1f} ms over {} "
                    "strokes; full-resolution ray-cast: median {:.1f} ms\n",
-                   s.paintFrameMs.size(), paintMs, paintMs > 0 ? 1e3 / paintMs : 0.0, median(s.latencyMs), s.latencyMs.size(),
-                   median(s.raycastMs));
+                   s.paintFrameMs.size(), paintMs, paintMs > 0 ? 1e3 / paintMs : 0.0, viewer::ViewerStats::median(s.latencyMs), s.latencyMs.size(),
+                   viewer::ViewerStats::median(s.raycastMs));
         return rc;
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
