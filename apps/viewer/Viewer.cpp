@@ -32,12 +32,10 @@
 #include <vtkRenderer.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
-#include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <thread>
 #include <unistd.h>
 
@@ -150,7 +148,7 @@ private:
             if (CurrentRenderer) steps > 0 ? Superclass::OnMouseWheelForward() : Superclass::OnMouseWheelBackward();
             return;
         }
-        viewer->wheel(steps, false);
+        viewer->wheel(steps);
     }
 };
 vtkStandardNewMacro(BrushStyle);
@@ -771,7 +769,7 @@ void Viewer::hover(int x, int y)
     mWindow->Render();
 }
 
-void Viewer::wheel(int steps, bool)
+void Viewer::wheel(int steps)
 {
     mBrushRadius = std::clamp(mBrushRadius * std::pow(1.15, steps), 0.5 * mSession->scene().voxelSize(), 2.0);
     message(fmt::format("brush radius {:.1f} cm", 100.0 * mBrushRadius));
@@ -849,8 +847,8 @@ void Viewer::keyPress(const std::string& keysym, char character, bool ctrl, bool
     }
     else if (keysym == "plus" || keysym == "equal" || keysym == "KP_Add") selectClass(classes[std::min(position() + 1, classes.size() - 1)].id);
     else if (keysym == "minus" || keysym == "KP_Subtract") selectClass(classes[std::max<size_t>(1, position() - 1)].id);
-    else if (keysym == "bracketleft") wheel(-1, false);
-    else if (keysym == "bracketright") wheel(1, false);
+    else if (keysym == "bracketleft") wheel(-1);
+    else if (keysym == "bracketright") wheel(1);
     else if (keysym == "a" || keysym == "t" || keysym == "p")
         message(mSession->setMode(keysym == "a" ? SessionMode::Annotate : keysym == "t" ? SessionMode::Train : SessionMode::Predict));
     else if (keysym == "c") {

@@ -78,7 +78,7 @@ public:
     void endDrag();
     void hover(int x, int y);
     void keyPress(const std::string& keysym, char character, bool ctrl, bool shift);
-    void wheel(int steps, bool ctrl);
+    void wheel(int steps); ///< brush radius
     bool dragging() const { return mDrag.active; }
     /// Called before every render of the window: re-casts the surface when the camera moved.
     void beforeRender();
