@@ -6,6 +6,8 @@
 #include "vdbpaint/learn/Training.h"
 
 #include <fmt/format.h>
+
+#include <algorithm>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -44,7 +46,12 @@ void addTrainCommand(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--depth", args->params.forest.maxDepth, "Maximum tree depth")->check(CLI::Range(0, 64))->capture_default_str();
     cmd->add_option("--reservoir", args->params.forest.reservoirSize, "Samples kept per leaf (K)")->check(CLI::PositiveNumber)->capture_default_str();
+    cmd->add_option("--splits", args->params.forest.maxSplitsPerUpdate, "Leaves split per tree per epoch at most (the paper: 4)")
+        ->check(CLI::Range(1, 1024))
+        ->capture_default_str();
     cmd->callback([args] {
+        // A leaf must be evaluated to be split.
+        args->params.forest.maxEvaluationsPerUpdate = std::max(args->params.forest.maxEvaluationsPerUpdate, args->params.forest.maxSplitsPerUpdate);
         std::vector<Scene> scenes;
         std::vector<SceneFrame> frames;
         for (const std::string& file : args->inputs) {

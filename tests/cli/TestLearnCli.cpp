@@ -67,4 +67,7 @@ TEST(LearnCli, BadInputsAreErrorsNamingTheFile)
     EXPECT_FALSE(fs::exists(tmp.path / "out.vdb"));
     EXPECT_NE(runCli(tmp.path, "predict bare.vdb --model missing.forest -o out.vdb").rc, 0);
     EXPECT_NE(runCli(tmp.path, "train bare.vdb -o m.forest --up 0,0,0").rc, 0);
+    r = runCli(tmp.path, "train bare.vdb -o m.forest --splits 0");
+    EXPECT_NE(r.rc, 0);
+    EXPECT_NE(r.err.find("--splits"), std::string::npos) << r.err;
 }
