@@ -42,16 +42,23 @@ int colouredPixels(const cv::Mat& bgr)
     return n;
 }
 
+/// Saves the slab as slab.vdb in @a dir, then runs a 320x240 viewer on it with @a events (after a
+/// camera event that faces the slab's front face) and @a args.
+CliResult runOnSlab(const std::filesystem::path& dir, const std::string& events, const std::string& args = "")
+{
+    slabScene().save(dir / "slab.vdb");
+    writePose(dir / "front.pose", slabPose());
+    writeText(dir / "events.txt", "camera front.pose\n" + events);
+    return runViewer(dir, "slab.vdb --size 320x240 --events events.txt " + args);
+}
+
 } // namespace
 
 TEST(ViewerScript, APaintAtAPixelLabelsTheVisibleSurfaceUnderItOnly)
 {
     TempDir dir;
-    slabScene().save(dir.path / "slab.vdb");
-    writePose(dir.path / "front.pose", slabPose());
-    writeText(dir.path / "events.txt", "camera front.pose\nscreenshot before.png\nclass 2\npaint 80 120 90 120\nwait 300\n"
-                                       "screenshot after.png\n");
-    const CliResult r = runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save painted.vdb");
+    const CliResult r =
+        runOnSlab(dir.path, "screenshot before.png\nclass 2\npaint 80 120 90 120\nwait 300\nscreenshot after.png\n", "--save painted.vdb");
     ASSERT_EQ(r.rc, 0) << r.out;
     EXPECT_NE(r.out.find("painting:"), std::string::npos) << r.out;
 
@@ -74,10 +81,7 @@ TEST(ViewerScript, APaintAtAPixelLabelsTheVisibleSurfaceUnderItOnly)
 TEST(ViewerScript, UndoAndRedoKeysAndAMissingSceneAreHandled)
 {
     TempDir dir;
-    slabScene().save(dir.path / "slab.vdb");
-    writePose(dir.path / "front.pose", slabPose());
-    writeText(dir.path / "events.txt", "camera front.pose\nclass 1\npaint 200 120\nkey ctrl+z\nwait 100\n");
-    ASSERT_EQ(runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save undone.vdb").rc, 0);
+    ASSERT_EQ(runOnSlab(dir.path, "class 1\npaint 200 120\nkey ctrl+z\nwait 100\n", "--save undone.vdb").rc, 0);
     const Scene undone = Scene::load(dir.path / "undone.vdb");
     EXPECT_TRUE(!undone.userLabel || undone.userLabel->activeVoxelCount() == 0);
 
@@ -89,10 +93,7 @@ TEST(ViewerScript, UndoAndRedoKeysAndAMissingSceneAreHandled)
 TEST(ViewerScript, ANewClassIsAddedByNameAndPainted)
 {
     TempDir dir;
-    slabScene().save(dir.path / "slab.vdb");
-    writePose(dir.path / "front.pose", slabPose());
-    writeText(dir.path / "events.txt", "camera front.pose\nkey ctrl+n\ntype chair\nkey Return\npaint 200 120\nwait 100\n");
-    const CliResult r = runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save added.vdb");
+    const CliResult r = runOnSlab(dir.path, "key ctrl+n\ntype chair\nkey Return\npaint 200 120\nwait 100\n", "--save added.vdb");
     ASSERT_EQ(r.rc, 0) << r.out;
     const Scene added = Scene::load(dir.path / "added.vdb");
     const ClassInfo* chair = added.classes.find("chair");
@@ -105,11 +106,8 @@ TEST(ViewerScript, ANewClassIsAddedByNameAndPainted)
 TEST(ViewerScript, QuittingWithUnsavedStrokesAsksFirst)
 {
     TempDir dir;
-    writePose(dir.path / "front.pose", slabPose());
     for (const std::string answer : {"n", "y"}) {
-        slabScene().save(dir.path / "slab.vdb");
-        writeText(dir.path / "events.txt", "camera front.pose\nclass 1\npaint 200 120\nkey q\nkey " + answer + "\nclass 2\n");
-        ASSERT_EQ(runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt").rc, 0);
+        ASSERT_EQ(runOnSlab(dir.path, "class 1\npaint 200 120\nkey q\nkey " + answer + "\nclass 2\n").rc, 0);
         const Scene after = Scene::load(dir.path / "slab.vdb");
         const size_t labelled = after.userLabel ? after.userLabel->activeVoxelCount() : 0;
         if (answer == "n") EXPECT_EQ(labelled, 0u) << "n quits without saving";
@@ -120,10 +118,7 @@ TEST(ViewerScript, QuittingWithUnsavedStrokesAsksFirst)
 TEST(ViewerScript, UnsavedStrokesAreAutosavedBesideTheVolume)
 {
     TempDir dir;
-    slabScene().save(dir.path / "slab.vdb");
-    writePose(dir.path / "front.pose", slabPose());
-    writeText(dir.path / "events.txt", "camera front.pose\nclass 1\npaint 200 120\nwait 600\n");
-    ASSERT_EQ(runViewer(dir.path, "slab.vdb --size 320x240 --autosave-minutes 0.005 --events events.txt").rc, 0);
+    ASSERT_EQ(runOnSlab(dir.path, "class 1\npaint 200 120\nwait 600\n", "--autosave-minutes 0.005").rc, 0);
     ASSERT_TRUE(std::filesystem::exists(dir.path / "slab.autosave.vdb"));
     const Scene autosaved = Scene::load(dir.path / "slab.autosave.vdb");
     ASSERT_TRUE(autosaved.userLabel);
@@ -139,12 +134,9 @@ TEST(ViewerScript, UnsavedStrokesAreAutosavedBesideTheVolume)
 TEST(ViewerScript, ALassoEnclosesWhatItSurrounds)
 {
     TempDir dir;
-    slabScene().save(dir.path / "slab.vdb");
-    writePose(dir.path / "front.pose", slabPose());
     // A lasso of class 1 around most of the red half (x < 0, the left of the image), then
     // mean-field. (Where a lone class spreads beyond it depends on how long mean-field runs.)
-    writeText(dir.path / "events.txt", "camera front.pose\nclass 1\nlasso 20 20 140 20 140 220 20 220\nwait 500\n");
-    const CliResult r = runViewer(dir.path, "slab.vdb --size 320x240 --events events.txt --save enclosed.vdb");
+    const CliResult r = runOnSlab(dir.path, "class 1\nlasso 20 20 140 20 140 220 20 220\nwait 500\n", "--save enclosed.vdb");
     ASSERT_EQ(r.rc, 0) << r.out;
     EXPECT_NE(r.out.find("enclosed"), std::string::npos) << r.out;
     const Scene enclosed = Scene::load(dir.path / "enclosed.vdb");

@@ -81,22 +81,16 @@ bool PaintSession::applyStroke(const Stroke& stroke, const VoxelFilter& keep, bo
     return true;
 }
 
-bool PaintSession::undo()
-{
-    if (mUndo.empty()) return false;
-    undoStroke(mScene, *mSolver, mUndo.back());
-    mRedo.push_back(std::move(mUndo.back()));
-    mUndo.pop_back();
-    mUnsaved = mLabelsChangedSinceSnapshot = true;
-    return true;
-}
+bool PaintSession::undo() { return replayEdit(mUndo, mRedo, false); }
 
-bool PaintSession::redo()
+bool PaintSession::redo() { return replayEdit(mRedo, mUndo, true); }
+
+bool PaintSession::replayEdit(std::vector<UserLabelEdit>& from, std::vector<UserLabelEdit>& to, bool forward)
 {
-    if (mRedo.empty()) return false;
-    redoStroke(mScene, *mSolver, mRedo.back());
-    mUndo.push_back(std::move(mRedo.back()));
-    mRedo.pop_back();
+    if (from.empty()) return false;
+    (forward ? redoStroke : undoStroke)(mScene, *mSolver, from.back());
+    to.push_back(std::move(from.back()));
+    from.pop_back();
     mUnsaved = mLabelsChangedSinceSnapshot = true;
     return true;
 }

@@ -137,6 +137,8 @@ public:
     void save(const std::filesystem::path& file, bool autosave = false);
 
 private:
+    /// Moves the last edit of @a from to @a to, redoing it (@a forward) or undoing it.
+    bool replayEdit(std::vector<UserLabelEdit>& from, std::vector<UserLabelEdit>& to, bool forward);
     void startTraining();
     void pollTraining(TickReport& report);
     void pollPrediction(TickReport& report);
