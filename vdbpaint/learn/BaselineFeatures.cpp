@@ -82,11 +82,8 @@ void BoxColourDifference::leafFeatures(const LeafNeighbourhood& nb, const int* o
     for (size_t j = 0; j < count; ++j) {
         const int n = offsets[j];
         float* row = rows[j];
-        const openvdb::Coord ijk = nb.origin + openvdb::Coord(n >> 6, (n >> 3) & 7, n & 7);
         Eigen::Vector3f normal;
-        const bool hasNormal = normalAt(nb, n, normal);
-        geometry(ijk, hasNormal, normal, row + pairs);
-        if (!hasNormal) {
+        if (!geometry(nb, n, normal, row + pairs)) {
             std::fill(row, row + pairs, kBaselineNaN);
             continue;
         }
@@ -150,10 +147,8 @@ void ProbeFeatures::probe(const LeafNeighbourhood& nb, const int* offsets, size_
             const openvdb::Vec3f& c = table[nb.index(x, y, z)][LeafNeighbourhood::offset(x, y, z)];
             for (int k = 0; k < channels; ++k) row[i * channels + k] = c[k];
         }
-        const openvdb::Coord ijk = nb.origin + openvdb::Coord(n >> 6, (n >> 3) & 7, n & 7);
         Eigen::Vector3f normal;
-        const bool hasNormal = normalAt(nb, n, normal);
-        geometry(ijk, hasNormal, normal, row + probes * channels);
+        geometry(nb, n, normal, row + probes * channels);
     }
 }
 

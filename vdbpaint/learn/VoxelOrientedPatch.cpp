@@ -253,10 +253,13 @@ bool VoxelFeatures::normalAt(const LeafNeighbourhood& nb, int offset, Eigen::Vec
     return true;
 }
 
-void VoxelFeatures::geometry(const openvdb::Coord& ijk, bool hasNormal, const Eigen::Vector3f& n, float* tail) const
+bool VoxelFeatures::geometry(const LeafNeighbourhood& nb, int offset, Eigen::Vector3f& n, float* tail) const
 {
+    const openvdb::Coord ijk = nb.origin + openvdb::Coord(offset >> 6, (offset >> 3) & 7, offset & 7);
+    const bool hasNormal = normalAt(nb, offset, n);
     tail[0] = hasNormal ? std::acos(std::clamp(n.dot(mUpIndex), -1.0f, 1.0f)) : kNaN;
     tail[1] = mHeightSlope.x() * float(ijk.x()) + mHeightSlope.y() * float(ijk.y()) + mHeightSlope.z() * float(ijk.z()) + mHeightOffset;
+    return hasNormal;
 }
 
 void VoxelFeatures::compute(const std::vector<openvdb::Coord>& voxels, float* out) const
@@ -559,11 +562,8 @@ void VoxelOrientedPatch::leafFeatures(const LeafNeighbourhood& nb, const int* of
     for (size_t j = 0; j < count; ++j) {
         const int n = offsets[j];
         float* row = rows[j];
-        const openvdb::Coord ijk = nb.origin + openvdb::Coord(n >> 6, (n >> 3) & 7, n & 7);
         Eigen::Vector3f normal;
-        const bool hasNormal = normalAt(nb, n, normal);
-        geometry(ijk, hasNormal, normal, row + vopSize);
-        if (!hasNormal) {
+        if (!geometry(nb, n, normal, row + vopSize)) {
             std::fill(row, row + vopSize, kNaN);
             continue;
         }

@@ -195,8 +195,10 @@ protected:
     /// Unit normal (index space = world axes) of the voxel at leaf offset @a offset; false (and
     /// @a n untouched) when the gradient is degenerate.
     bool normalAt(const internal::LeafNeighbourhood& nb, int offset, Eigen::Vector3f& n) const;
-    /// Writes the angle to up (NaN when !hasNormal) and the height above the floor to @a tail[0..1].
-    void geometry(const openvdb::Coord& ijk, bool hasNormal, const Eigen::Vector3f& n, float* tail) const;
+    /// The geometry every layout ends with, for the voxel at leaf offset @a offset: writes the
+    /// angle to up (NaN without a normal) and the height above the floor to @a tail[0..1].
+    /// Returns normalAt() (the normal in @a n).
+    bool geometry(const internal::LeafNeighbourhood& nb, int offset, Eigen::Vector3f& n, float* tail) const;
 
 private:
     void fillNeighbourhood(const openvdb::Coord& origin, internal::LeafNeighbourhood& nb) const;
