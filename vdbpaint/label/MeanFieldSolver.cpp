@@ -166,18 +166,15 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
 }
 
 template<typename Visit>
-void MeanFieldSolver::forEachNeighbourLeaf(const openvdb::Coord& origin, Visit&& visit) const
+void MeanFieldSolver::forEachNeighbourLeaf(size_t leaf, Visit&& visit) const
 {
-    const int width = 2 * mReachLeaves + 1, leafDim = internal::kLeafDim;
-    for (int i = 0; i < width; ++i)
-        for (int j = 0; j < width; ++j)
-            for (int k = 0; k < width; ++k) {
-                const openvdb::Coord o = origin + openvdb::Coord((i - mReachLeaves) * leafDim, (j - mReachLeaves) * leafDim, (k - mReachLeaves) * leafDim);
-                auto it = mLeafIndex.find(o);
-                if (it == mLeafIndex.end()) continue;
-                const BandLeaf& b = mLeaves[it->second];
-                if (b.color && b.normal) visit((i * width + j) * width + k, b);
-            }
+    const size_t cells = mNeighbourLeaves.size() / std::max<size_t>(mLeaves.size(), 1);
+    const int32_t* neighbours = mNeighbourLeaves.data() + leaf * cells;
+    for (size_t t = 0; t < cells; ++t) {
+        if (neighbours[t] < 0) continue;
+        const BandLeaf& b = mLeaves[neighbours[t]];
+        if (b.color && b.normal) visit(static_cast<int>(t), b);
+    }
 }
 
 void MeanFieldSolver::buildEdges()
@@ -198,7 +195,7 @@ void MeanFieldSolver::buildEdges()
             leaf.edges.clear();
             if (!leaf.color || !leaf.normal) continue;
             std::fill(table.begin(), table.end(), NeighbourLeaf{});
-            forEachNeighbourLeaf(leaf.q->origin(), [&](int t, const BandLeaf& b) {
+            forEachNeighbourLeaf(i, [&](int t, const BandLeaf& b) {
                 table[t] = {&b.q->getValueMask(), b.color->buffer().data(), b.normal->buffer().data()};
             });
             leaf.edges.assign(size_t(leaf.bandCount) * stencil, 0);
@@ -290,6 +287,19 @@ void MeanFieldSolver::refresh()
         mLeafIndex.emplace(it->origin(), static_cast<int32_t>(mLeaves.size()));
         mLeaves.push_back(leaf);
     }
+    // The (2 reach + 1)^3 leaf positions around each leaf, looked up once: steps visit them for
+    // every leaf they update.
+    const int width = 2 * mReachLeaves + 1, cells = width * width * width;
+    mNeighbourLeaves.assign(mLeaves.size() * size_t(cells), -1);
+    tbb::parallel_for(size_t(0), mLeaves.size(), [&](size_t i) {
+        const openvdb::Coord origin = mLeaves[i].q->origin();
+        for (int t = 0; t < cells; ++t) {
+            const openvdb::Coord o = origin + openvdb::Coord((t / (width * width) - mReachLeaves) * internal::kLeafDim,
+                                                             ((t / width) % width - mReachLeaves) * internal::kLeafDim,
+                                                             (t % width - mReachLeaves) * internal::kLeafDim);
+            if (auto it = mLeafIndex.find(o); it != mLeafIndex.end()) mNeighbourLeaves[i * size_t(cells) + size_t(t)] = it->second;
+        }
+    });
     buildEdges();
     for (const openvdb::CoordBBox& box : changed) markDirty(box);
 }
@@ -375,6 +385,9 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     const size_t stencil = mStencil.size();
     const float messageUnit = mLambdaMax / (254.0f * 255.0f); // encoded lambda x quanta -> lambda x probability
     const float thetaBg = static_cast<float>(mParams.thetaBackground);
+    UnaryCosts background;
+    background.count = 1;
+    background.otherCost = thetaBg;
     const int numClasses = static_cast<int>(mScene.classes.size());
     const int quantumConfident = static_cast<int>(std::ceil(mParams.confidence * 255.0));
     const openvdb::Int32Tree* userTree = mScene.userLabel ? &mScene.userLabel->tree() : nullptr;
@@ -421,16 +434,10 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
             const BandLeaf& leaf = mLeaves[scheduled[s]];
             const openvdb::Coord origin = leaf.q->origin();
             std::fill(table.begin(), table.end(), nullptr);
-            forEachNeighbourLeaf(origin, [&](int t, const BandLeaf& b) { table[t] = b.q->buffer().data(); });
+            forEachNeighbourLeaf(size_t(scheduled[s]), [&](int t, const BandLeaf& b) { table[t] = b.q->buffer().data(); });
 
-            // Unaries: eq. (5) everywhere, then the sources in order.
+            // Unaries: the sources in order where they cover the voxel, eq. (5) elsewhere.
             LeafMask covered;
-            for (UnaryCosts& u : scratch.unary) {
-                u.count = 1;
-                u.classes[0] = 0;
-                u.costs[0] = 0.0f;
-                u.otherCost = thetaBg;
-            }
             for (const auto& source : mSources) source->leafUnaries(origin, scratch.unary.data(), covered);
             const LabelLeaf* user = userTree ? userTree->probeConstLeaf(origin) : nullptr;
 
@@ -477,7 +484,7 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                         }
                     }
                     // Candidates: classes with a message, and the classes the unary lists.
-                    const UnaryCosts& u = scratch.unary[n];
+                    const UnaryCosts& u = covered.isOn(n) ? scratch.unary[n] : background;
                     for (int c = 0; c < u.count; ++c)
                         if (!scratch.isTouched[u.classes[c]]) {
                             scratch.isTouched[u.classes[c]] = true;
@@ -542,12 +549,9 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     }
     for (size_t s = 0; s < scheduled.size(); ++s) {
         if (!leafChanged[s]) continue;
-        const openvdb::Coord origin = mLeaves[scheduled[s]].q->origin();
-        for (int i = -mReachLeaves; i <= mReachLeaves; ++i)
-            for (int j = -mReachLeaves; j <= mReachLeaves; ++j)
-                for (int k = -mReachLeaves; k <= mReachLeaves; ++k)
-                    if (auto it = mLeafIndex.find(origin + openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim)); it != mLeafIndex.end())
-                        mLeaves[it->second].pending = true;
+        const size_t cells = mNeighbourLeaves.size() / mLeaves.size();
+        for (size_t t = 0; t < cells; ++t)
+            if (const int32_t n = mNeighbourLeaves[size_t(scheduled[s]) * cells + t]; n >= 0) mLeaves[n].pending = true;
     }
     return stats;
 }

@@ -133,9 +133,9 @@ private:
     struct BandLeaf;
     MeanFieldStepStats run(const openvdb::CoordBBox* region);
     /// Calls visit(tableIndex, bandLeaf) for the band leaves (with colours and normals) within reach
-    /// of the leaf at @a origin; tableIndex numbers the (2 reach + 1)^3 leaf positions, centre = itself.
+    /// of mLeaves[leaf]; tableIndex numbers the (2 reach + 1)^3 leaf positions, centre = itself.
     template<typename Visit>
-    void forEachNeighbourLeaf(const openvdb::Coord& origin, Visit&& visit) const;
+    void forEachNeighbourLeaf(size_t leaf, Visit&& visit) const;
     /// Recomputes every band voxel's cached lambda_ij (see BandLeaf::edges).
     void buildEdges();
 
@@ -151,6 +151,7 @@ private:
     std::vector<std::shared_ptr<const UnarySource>> mSources;
     std::vector<BandLeaf> mLeaves;
     std::unordered_map<openvdb::Coord, int32_t> mLeafIndex; ///< leaf origin -> index in mLeaves
+    std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
 };
 
 } // namespace vdbpaint
