@@ -58,6 +58,9 @@ inline int largestChange(const ClassDistribution& a, const ClassDistribution& b)
     return largest;
 }
 
+/// Q of an absent neighbour leaf: no classes.
+const std::array<int64_t, kLeafVoxels> kEmptyLeaf{};
+
 /// The class-id bytes of a packed ClassDistribution.
 constexpr uint64_t kClassBytes = 0x00FF00FF00FF00FFull;
 
@@ -103,6 +106,8 @@ struct Scratch {
     std::array<uint8_t, kNumClassIds> touched{};
     std::array<UnaryCosts, kLeafVoxels> unary{};
     std::array<Candidate, kNumClassIds> energy;
+    std::vector<uint64_t> neighbourQ; ///< per stencil offset: the neighbour's packed Q (0: none)
+    std::vector<int32_t> neighbourLambda; ///< per stencil offset: encoded lambda - 1 (0: none)
 };
 
 } // namespace internal
@@ -426,15 +431,31 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
         i = j;
     }
     const bool backwards = (mSweeps++ & 1) != 0;
+    // Asks for the lines of a leaf's Q that hold band voxels (a line is one z-row of 8 voxels) and
+    // for its first edge weights while the leaf before it is updated: Q buffers are dense (4 KiB a
+    // leaf, about a tenth of it band), and their first touch in a step otherwise waits on memory.
+    const auto prefetchBandRows = [](const BandLeaf& next) {
+        const char* q = reinterpret_cast<const char*>(next.q->buffer().data());
+        const LeafMask& band = next.q->getValueMask();
+        for (int x = 0; x < kLeafDim; ++x) {
+            const uint64_t word = band.template getWord<uint64_t>(x);
+            for (int y = 0; y < kLeafDim; ++y)
+                if ((word >> (8 * y)) & 0xFF) __builtin_prefetch(q + 8 * leafOffset(x, y, 0), 1);
+        }
+        if (!next.edges.empty()) __builtin_prefetch(next.edges.data());
+    };
     const auto updateBlock = [&](size_t begin, size_t end) {
         Scratch& scratch = scratchPool.local();
+        scratch.neighbourQ.resize(stencil);
+        scratch.neighbourLambda.resize(stencil);
         std::vector<const int64_t*> table(size_t(width) * width * width);
         for (size_t r = begin; r < end; ++r) {
             const size_t s = keyed[backwards ? begin + end - 1 - r : r].second;
             const BandLeaf& leaf = mLeaves[scheduled[s]];
             const openvdb::Coord origin = leaf.q->origin();
-            std::fill(table.begin(), table.end(), nullptr);
+            std::fill(table.begin(), table.end(), kEmptyLeaf.data());
             forEachNeighbourLeaf(size_t(scheduled[s]), [&](int t, const BandLeaf& b) { table[t] = b.q->buffer().data(); });
+            if (r + 1 < end) prefetchBandRows(mLeaves[scheduled[keyed[backwards ? begin + end - 2 - r : r + 1].second]]);
 
             // Unaries: the sources in order where they cover the voxel, eq. (5) elsewhere.
             LeafMask covered;
@@ -463,14 +484,22 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                     ++updated;
                     const uint8_t* edge = leaf.edges.data() + size_t(k) * stencil;
                     const uint32_t* hop = mHops.data() + size_t(n) * stencil;
-                    int touchedCount = 0, inBand = 0;
+                    // Gather the band neighbours first, compacted without branches (whether an offset
+                    // has one is as good as random: a branch on it mispredicts half the time; absent
+                    // leaves read an empty one), so the loads overlap; then accumulate runs of equal
+                    // neighbours at once: in a settled region most neighbours hold the same Q.
+                    uint64_t* const nq = scratch.neighbourQ.data();
+                    int32_t* const nl = scratch.neighbourLambda.data();
+                    int inBand = 0;
                     for (size_t o = 0; o < stencil; ++o) {
-                        if (!edge[o]) continue;
-                        ++inBand;
-                        uint64_t bits = static_cast<uint64_t>(table[hop[o] >> 16][hop[o] & 0xFFFF]);
+                        nq[inBand] = static_cast<uint64_t>(table[hop[o] >> 16][hop[o] & 0xFFFF]);
+                        nl[inBand] = edge[o] - 1;
+                        inBand += edge[o] != 0;
+                    }
+                    int touchedCount = 0;
+                    const auto accumulate = [&](uint64_t bits, int32_t lambda) {
                         // Empty or background-only neighbours carry no pairwise support.
-                        if ((bits & kClassBytes) == 0) continue;
-                        const int32_t lambda = edge[o] - 1;
+                        if ((bits & kClassBytes) == 0) return;
                         for (int slot = 0; slot < ClassDistribution::kSlots; ++slot, bits >>= 16) {
                             const int32_t quanta = static_cast<int32_t>((bits >> 8) & 0xFF);
                             if (!quanta) break;
@@ -482,7 +511,19 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                             }
                             scratch.message[id] += lambda * quanta;
                         }
+                    };
+                    uint64_t run = 0;
+                    int32_t runLambda = 0;
+                    for (int o = 0; o < inBand; ++o) {
+                        if (nq[o] == run) {
+                            runLambda += nl[o];
+                            continue;
+                        }
+                        accumulate(run, runLambda);
+                        run = nq[o];
+                        runLambda = nl[o];
                     }
+                    accumulate(run, runLambda);
                     // Candidates: classes with a message, and the classes the unary lists.
                     const UnaryCosts& u = covered.isOn(n) ? scratch.unary[n] : background;
                     for (int c = 0; c < u.count; ++c)
@@ -503,8 +544,13 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                     }
                     // Z over every class of the table: the unlisted ones sit at -otherCost.
                     const int top = std::min(touchedCount, ClassDistribution::kSlots);
-                    std::partial_sort(energy, energy + top, energy + touchedCount,
-                                      [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+                    const auto better = [](const Candidate& a, const Candidate& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
+                    if (touchedCount <= 8) { // usually 2-3 candidates: insertion sort beats the heap
+                        for (int c = 1; c < touchedCount; ++c)
+                            for (int j = c; j > 0 && better(energy[j], energy[j - 1]); --j) std::swap(energy[j], energy[j - 1]);
+                    } else {
+                        std::partial_sort(energy, energy + top, energy + touchedCount, better);
+                    }
                     const float best = touchedCount ? std::max(energy[0].first, -u.otherCost) : -u.otherCost;
                     const float unlisted = std::exp(-u.otherCost - best);
                     float sum = static_cast<float>(std::max(0, numClasses - touchedCount)) * unlisted;
