@@ -58,34 +58,41 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
 {
     const cv::Mat& depth = frame.depth;
     const Intrinsics& k = frame.intrinsics;
-    const Eigen::Matrix3d r = frame.cameraToWorld.linear();
-    const double inv = 1.0 / voxelSize;
-    const Eigen::Vector3d t = frame.cameraToWorld.translation() * inv;
+    const Eigen::Matrix3f r = frame.cameraToWorld.linear().cast<float>();
+    const float inv = static_cast<float>(1.0 / voxelSize);
+    // Index space shifted by half a voxel, so that truncation toward -infinity (floor) of a
+    // position gives the nearest voxel.
+    const Eigen::Vector3f t = (frame.cameraToWorld.translation() / voxelSize).cast<float>() + Eigen::Vector3f::Constant(0.5f);
     // Samples must be closer than a brick (4 voxels), across and along the rays, or a brick the
     // band passes through may be missed: blocks of pixelStride^2 pixels are sampled once when
     // their footprint is small enough, more densely when it is not (far away, low resolution).
     const int block = p.pixelStride;
     const double reach = 0.75 * kBrickDim * voxelSize * k.fx; // pixels x metres
     const int alongRay = static_cast<int>(std::ceil(2.0 * truncation / (0.5 * kBrickDim * voxelSize))) + 1;
+    const float trunc = static_cast<float>(truncation), spacing = 2.0f * trunc / float(alongRay - 1);
+    const float minDepth = static_cast<float>(p.minDepth), maxDepth = static_cast<float>(p.maxDepth);
+    const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy), cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
     const int blockRows = (depth.rows + block - 1) / block;
 
     tbb::enumerable_thread_specific<std::vector<uint64_t>> local;
     tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 4), [&](const tbb::blocked_range<int>& range) {
         std::vector<uint64_t>& keys = local.local();
         // A small direct-mapped cache of recent keys: neighbouring pixels mostly hit the same few
-        // bricks, so this removes nearly all duplicates before the global sort.
+        // bricks, so this removes nearly all duplicates before the merge.
         constexpr size_t kCache = 512;
         uint64_t recent[kCache];
         std::fill(recent, recent + kCache, ~uint64_t(0));
         const auto sample = [&](int u, int v) {
-            const double z = depth.ptr<float>(v)[u];
-            if (!(z >= p.minDepth && z <= p.maxDepth)) return;
-            const Eigen::Vector3d ray = r * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0) * inv;
-            for (int s = 0; s < alongRay; ++s) {
-                const double zz = z - truncation + 2.0 * truncation * s / (alongRay - 1);
-                const Eigen::Vector3d w = ray * zz + t;
-                const uint64_t key = packBrick(static_cast<int>(std::floor(w.x() + 0.5)), static_cast<int>(std::floor(w.y() + 0.5)),
-                                               static_cast<int>(std::floor(w.z() + 0.5)));
+            const float z = depth.ptr<float>(v)[u];
+            if (!(z >= minDepth && z <= maxDepth)) return;
+            // Points along the ray, in index space: start + s * step (incremental, in float: the
+            // grid coordinates stay below 2^20, far inside float's exact integers).
+            const Eigen::Vector3f ray = r * Eigen::Vector3f((float(u) - cx) / fx, (float(v) - cy) / fy, 1.0f) * inv;
+            Eigen::Vector3f w = ray * (z - trunc) + t;
+            const Eigen::Vector3f step = ray * spacing;
+            for (int s = 0; s < alongRay; ++s, w += step) {
+                const uint64_t key = packBrick(static_cast<int>(std::floor(w.x())), static_cast<int>(std::floor(w.y())),
+                                               static_cast<int>(std::floor(w.z())));
                 uint64_t& slot = recent[(key ^ (key >> 23) ^ (key >> 43)) % kCache];
                 if (slot == key) continue;
                 slot = key;
@@ -105,17 +112,33 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
             }
         }
     });
-    std::vector<uint64_t> all;
-    for (auto& keys : local) all.insert(all.end(), keys.begin(), keys.end());
-    std::sort(all.begin(), all.end());
-    all.erase(std::unique(all.begin(), all.end()), all.end());
+    // Merge into an open-addressing table keyed by leaf (a sort of all keys took a sixth of the
+    // frame); the order of the leaves does not matter, integrate() sorts them by image tile.
+    size_t total = 0;
+    for (const auto& keys : local) total += keys.size();
+    size_t capacity = 64;
+    while (capacity < 2 * total) capacity *= 2; // at most half full
+    std::vector<uint64_t> table(capacity, ~uint64_t(0)); // leaf keys (60 bits), ~0 = empty
+    std::vector<uint8_t> bricks(capacity, 0);
+    size_t count = 0;
+    for (const auto& keys : local)
+        for (const uint64_t key : keys) {
+            const uint64_t leaf = key >> 3;
+            const uint64_t h = leaf * 0x9E3779B97F4A7C15ull;
+            for (size_t i = (h >> 20) & (capacity - 1);; i = (i + 1) & (capacity - 1)) {
+                if (table[i] == ~uint64_t(0)) {
+                    table[i] = leaf;
+                    ++count;
+                }
+                if (table[i] != leaf) continue;
+                bricks[i] = static_cast<uint8_t>(bricks[i] | (1u << (key & 7)));
+                break;
+            }
+        }
     std::vector<BandLeaf> leaves;
-    uint64_t lastLeaf = ~uint64_t(0);
-    for (const uint64_t key : all) { // sorted, so a leaf's bricks are adjacent
-        if ((key >> 3) != lastLeaf) leaves.push_back({leafOfKey(key), 0});
-        lastLeaf = key >> 3;
-        leaves.back().bricks = static_cast<uint8_t>(leaves.back().bricks | (1u << (key & 7)));
-    }
+    leaves.reserve(count);
+    for (size_t i = 0; i < capacity; ++i)
+        if (table[i] != ~uint64_t(0)) leaves.push_back({leafOfKey(table[i] << 3), bricks[i]});
     return leaves;
 }
 
@@ -293,26 +316,35 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     const double trunc = mScene.truncation();
     IntegrationStats stats;
 
-    // Pass 1: allocate the band's leaves in all three trees (serial: it changes the trees).
+    // Pass 1: find the band's leaves in all three trees (in parallel: after the first frames
+    // nearly all exist), then allocate the missing ones (serial: it changes the trees).
     const std::vector<BandLeaf> band = bandLeaves(frame, mParams, voxel, trunc);
     std::vector<LeafSet> leaves(band.size());
     {
         openvdb::FloatTree& sdfTree = mScene.sdf->tree();
         openvdb::FloatTree& weightTree = mScene.weight->tree();
         openvdb::Vec3fTree& colorTree = mScene.color->tree();
+        const bool withColor = mParams.integrateColor;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, band.size(), 256), [&](const tbb::blocked_range<size_t>& range) {
+            openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree), weightAcc(weightTree);
+            openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(colorTree);
+            for (size_t i = range.begin(); i < range.end(); ++i) {
+                const openvdb::Coord& origin = band[i].origin;
+                leaves[i] = {band[i].bricks, sdfAcc.probeLeaf(origin), weightAcc.probeLeaf(origin),
+                             withColor ? colorAcc.probeLeaf(origin) : nullptr};
+            }
+        });
         openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree), weightAcc(weightTree);
         openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(colorTree);
-        for (size_t i = 0; i < band.size(); ++i) {
-            const openvdb::Coord& origin = band[i].origin;
-            LeafT* s = sdfAcc.probeLeaf(origin);
-            if (!s) {
-                s = sdfAcc.touchLeaf(origin);
+        for (LeafSet& leaf : leaves) {
+            if (leaf.sdf && leaf.weight && (leaf.color || !withColor)) continue;
+            const openvdb::Coord origin = band[size_t(&leaf - leaves.data())].origin;
+            if (!leaf.sdf) {
+                leaf.sdf = sdfAcc.touchLeaf(origin);
                 ++stats.newLeaves;
             }
-            leaves[i].bricks = band[i].bricks;
-            leaves[i].sdf = s;
-            leaves[i].weight = weightAcc.touchLeaf(origin);
-            leaves[i].color = mParams.integrateColor ? colorAcc.touchLeaf(origin) : nullptr;
+            if (!leaf.weight) leaf.weight = weightAcc.touchLeaf(origin);
+            if (!leaf.color && withColor) leaf.color = colorAcc.touchLeaf(origin);
         }
     }
     stats.leaves = leaves.size();

@@ -11,9 +11,9 @@
 /// Each frame runs in two TBB-parallel passes:
 /// 1. Allocation: depth pixels (one per @c pixelStride block, more where the block's footprint
 ///    exceeds a brick) are back-projected at depths from d - truncation to d + truncation, half a
-///    brick apart, along their rays; the 8^3 leaves those points fall in,
-///    and which of each leaf's eight 4^3 bricks, are collected, de-duplicated and allocated in the
-///    sdf, weight and colour trees (sparse: only leaves in the truncation band exist).
+///    brick apart, along their rays; the 8^3 leaves those points fall in, and which of each leaf's
+///    eight 4^3 bricks, are merged in a hash table, looked up in the sdf, weight and colour trees
+///    in parallel, and the missing ones allocated (sparse: only leaves in the truncation band exist).
 /// 2. Integration: one task per group of leaves, ordered by where they project; the touched
 ///    bricks' voxels are projected into the depth image (four at a time, with incremental camera
 ///    coordinates) and updated with the Curless & Levoy running weighted average
