@@ -21,9 +21,9 @@ void addPredictCommand(CLI::App& app)
     struct Args {
         std::string input, output, model, classes, up, method = "fast";
         int iterations = 200;
-        float gamma = 0.5f, unaryWeight = 1.0f;
+        float gamma = 0.5f, unaryWeight = kPredictionUnaryWeight;
         bool noPrior = false;
-        MeanFieldParams params;
+        MeanFieldParams params = predictionSmoothingParams();
     };
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand("predict", "Label a volume with a trained forest (eq. 9 unaries), then smooth with mean-field "
@@ -39,7 +39,7 @@ void addPredictCommand(CLI::App& app)
     cmd->add_option("--gamma", args->gamma, "Eq. (14): weight of the previous Q against the forest's prediction, 0..1")
         ->check(CLI::Range(0.0f, 1.0f))
         ->capture_default_str();
-    cmd->add_option("--unary-weight", args->unaryWeight, "Scale of the forest unaries -log P_F (eq. 9 has 1)")
+    cmd->add_option("--unary-weight", args->unaryWeight, "Scale of the forest unaries -log P_F (eq. 9 has 1; below 1 lets mean-field outvote the forest's voxel-by-voxel errors)")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     cmd->add_flag("--no-prior", args->noPrior,

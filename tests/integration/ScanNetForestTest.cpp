@@ -56,17 +56,18 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     // P(x | l) back into P(l | x) (without: 0.416 here).
     const auto predictions = predictBand(test, vop, forest, nullptr, forest.classPrior());
     const LabelScores forestOnly = evaluateLabels(*predictionLabels(*predictions, test), *truth);
-    MeanFieldSolver solver(test, MeanFieldParams{});
+    MeanFieldSolver solver(test, predictionSmoothingParams());
     blendPredictions(test, *predictions, 0.5f);
-    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(test.classes.size())));
+    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(test.classes.size()), kPredictionUnaryWeight));
     solveToConvergence(solver, 200);
     solver.writeLabels();
     const LabelScores smoothed = evaluateLabels(*test.label, *truth);
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", forestOnly.overallAccuracy,
                 smoothed.overallAccuracy, forestOnly.classAverageAccuracy, smoothed.classAverageAccuracy);
-    // The issue asks for >= 0.60 after mean-field; measured 0.522 (forest) and 0.542 (after
-    // mean-field), README "Learning". Guarded at the measured level.
+    // The issue asks for >= 0.60 after mean-field; measured 0.522 (forest) and 0.579 (after
+    // mean-field; 0.542 with the painting CRF's 6 cm and unary weight 1), README "Learning".
+    // Guarded at the measured level.
     EXPECT_GE(forestOnly.overallAccuracy, 0.50);
-    EXPECT_GE(smoothed.overallAccuracy, 0.53);
+    EXPECT_GE(smoothed.overallAccuracy, 0.565);
     EXPECT_GT(smoothed.overallAccuracy, forestOnly.overallAccuracy);
 }

@@ -124,6 +124,13 @@ openvdb::Int32Grid::Ptr predictionLabels(const openvdb::Int64Grid& predictions, 
     return labels;
 }
 
+MeanFieldParams predictionSmoothingParams()
+{
+    MeanFieldParams params;
+    params.radius = 0.15;
+    return params;
+}
+
 ForestUnaries::ForestUnaries(openvdb::Int64Grid::ConstPtr predictions, int classCount, float weight)
     : mPredictions(std::move(predictions)), mClassCount(std::max(1, classCount)), mWeight(weight)
 {

@@ -18,6 +18,7 @@
 /// per voxel for any number of classes. Voxels the user labelled are not predicted (their
 /// unaries are eq. 6 clamps).
 
+#include "vdbpaint/label/MeanFieldSolver.h"
 #include "vdbpaint/label/Unary.h"
 #include "vdbpaint/learn/StreamingForest.h"
 #include "vdbpaint/learn/VoxelOrientedPatch.h"
@@ -46,6 +47,15 @@ openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& fea
 
 /// The most probable class of every predicted voxel, as an Int32 grid named "forest_label".
 openvdb::Int32Grid::Ptr predictionLabels(const openvdb::Int64Grid& predictions, const Scene& scene);
+
+/// Mean-field settings for smoothing a forest's predictions: MeanFieldParams{} with a 15 cm
+/// radius (the paper's 6 cm suits spreading certain user labels; the forest's errors are voxel
+/// by voxel and need a wider average to cancel), used with ForestUnaries weight
+/// kPredictionUnaryWeight (the forest's -log P_F at full weight outvotes the pairwise terms).
+/// Chosen on ScanNet scene0000_01 painted and predicting scene0000_00, the reverse of the
+/// figure README reports: overall accuracy after mean-field 0.533 (6 cm, weight 1) -> 0.557.
+MeanFieldParams predictionSmoothingParams();
+constexpr float kPredictionUnaryWeight = 0.3f;
 
 /// Eq. (9): phi_i(l) = -weight log P_F(l) at the predicted voxels. Listed classes get their cost;
 /// the others share the remaining probability mass evenly over the @a classCount - listed
