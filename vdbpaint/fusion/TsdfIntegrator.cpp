@@ -112,8 +112,8 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
             }
         }
     });
-    // Merge into an open-addressing table keyed by leaf (a sort of all keys took a sixth of the
-    // frame); the order of the leaves does not matter, integrate() sorts them by image tile.
+    // Merge into an open-addressing table keyed by leaf (sorting the ~40k keys of a 640x480 frame
+    // was most of the serial time); the leaf order does not matter, integrate() sorts by image tile.
     size_t total = 0;
     for (const auto& keys : local) total += keys.size();
     size_t capacity = 64;
