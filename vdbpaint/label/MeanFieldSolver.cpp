@@ -106,8 +106,8 @@ struct Scratch {
     std::array<uint8_t, kNumClassIds> touched{};
     std::array<UnaryCosts, kLeafVoxels> unary{};
     std::array<Candidate, kNumClassIds> energy;
-    std::vector<uint64_t> neighbourQ; ///< per stencil offset: the neighbour's packed Q (0: none)
-    std::vector<int32_t> neighbourLambda; ///< per stencil offset: encoded lambda - 1 (0: none)
+    std::vector<uint64_t> neighbourQ; ///< the voxel's band neighbours' packed Q, in stencil order
+    std::vector<int32_t> neighbourLambda; ///< their encoded lambda - 1
 };
 
 } // namespace internal
@@ -173,7 +173,7 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
 template<typename Visit>
 void MeanFieldSolver::forEachNeighbourLeaf(size_t leaf, Visit&& visit) const
 {
-    const size_t cells = mNeighbourLeaves.size() / std::max<size_t>(mLeaves.size(), 1);
+    const size_t cells = neighbourCells();
     const int32_t* neighbours = mNeighbourLeaves.data() + leaf * cells;
     for (size_t t = 0; t < cells; ++t) {
         if (neighbours[t] < 0) continue;
@@ -294,7 +294,7 @@ void MeanFieldSolver::refresh()
     }
     // The (2 reach + 1)^3 leaf positions around each leaf, looked up once: steps visit them for
     // every leaf they update.
-    const int width = 2 * mReachLeaves + 1, cells = width * width * width;
+    const int width = 2 * mReachLeaves + 1, cells = static_cast<int>(neighbourCells());
     mNeighbourLeaves.assign(mLeaves.size() * size_t(cells), -1);
     tbb::parallel_for(size_t(0), mLeaves.size(), [&](size_t i) {
         const openvdb::Coord origin = mLeaves[i].q->origin();
@@ -433,7 +433,7 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     const bool backwards = (mSweeps++ & 1) != 0;
     // Asks for the lines of a leaf's Q that hold band voxels (a line is one z-row of 8 voxels) and
     // for its first edge weights while the leaf before it is updated: Q buffers are dense (4 KiB a
-    // leaf, about a tenth of it band), and their first touch in a step otherwise waits on memory.
+    // leaf, about half of it band on ScanNet), and their first touch in a step otherwise waits on memory.
     const auto prefetchBandRows = [](const BandLeaf& next) {
         const char* q = reinterpret_cast<const char*>(next.q->buffer().data());
         const LeafMask& band = next.q->getValueMask();
@@ -595,7 +595,7 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     }
     for (size_t s = 0; s < scheduled.size(); ++s) {
         if (!leafChanged[s]) continue;
-        const size_t cells = mNeighbourLeaves.size() / mLeaves.size();
+        const size_t cells = neighbourCells();
         for (size_t t = 0; t < cells; ++t)
             if (const int32_t n = mNeighbourLeaves[size_t(scheduled[s]) * cells + t]; n >= 0) mLeaves[n].pending = true;
     }

@@ -136,6 +136,8 @@ private:
     /// of mLeaves[leaf]; tableIndex numbers the (2 reach + 1)^3 leaf positions, centre = itself.
     template<typename Visit>
     void forEachNeighbourLeaf(size_t leaf, Visit&& visit) const;
+    /// Leaf positions within reach of a leaf, itself included: (2 reach + 1)^3.
+    size_t neighbourCells() const { return size_t(2 * mReachLeaves + 1) * size_t(2 * mReachLeaves + 1) * size_t(2 * mReachLeaves + 1); }
     /// Recomputes every band voxel's cached lambda_ij (see BandLeaf::edges).
     void buildEdges();
 
