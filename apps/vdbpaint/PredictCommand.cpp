@@ -22,7 +22,7 @@ void addPredictCommand(CLI::App& app)
         std::string input, output, model, classes, up, method = "fast";
         int iterations = 200;
         float gamma = 0.5f, unaryWeight = kPredictionUnaryWeight;
-        bool noPrior = false;
+        float priorPower = kPriorPower;
         MeanFieldParams params = predictionSmoothingParams();
     };
     auto args = std::make_shared<Args>();
@@ -42,8 +42,10 @@ void addPredictCommand(CLI::App& app)
     cmd->add_option("--unary-weight", args->unaryWeight, "Scale of the forest unaries -log P_F (eq. 9 has 1; below 1 lets mean-field outvote the forest's voxel-by-voxel errors)")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    cmd->add_flag("--no-prior", args->noPrior,
-                  "Use the forest's class-balanced P_F as it is, without the class shares of its training labels");
+    cmd->add_option("--prior-power", args->priorPower,
+                    "Multiply the forest's class-balanced P_F by the class shares of its training labels raised to this power (0: no prior, 1: the full shares)")
+        ->check(CLI::Range(0.0f, 2.0f))
+        ->capture_default_str();
     addMeanFieldOptions(*cmd, args->params, args->method);
     cmd->callback([args] {
         Scene scene = Scene::load(args->input);
@@ -53,7 +55,7 @@ void addPredictCommand(CLI::App& app)
         const SceneFrame frame = estimateSceneFrame(scene, upOption(args->up));
         const VoxelOrientedPatch features(scene, frame);
         ForestPredictionStats stats;
-        const openvdb::Int64Grid::Ptr predictions = predictBand(scene, features, forest, &stats, args->noPrior ? std::vector<float>{} : forest.classPrior());
+        const openvdb::Int64Grid::Ptr predictions = predictBand(scene, features, forest, &stats, temperedPrior(forest.classPrior(), args->priorPower));
         scene.forestLabel = predictionLabels(*predictions, scene);
         fmt::print("forest: {} voxels in {:.2f} s, {:.2f} M voxels per second (features included)\n", stats.voxels, stats.seconds,
                    stats.voxelsPerSecond() * 1e-6);

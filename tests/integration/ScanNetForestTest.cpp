@@ -53,8 +53,8 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     test.gtInstance.reset();
     const VoxelOrientedPatch vop(test, estimateSceneFrame(test));
     // The forest learnt from class-balanced samples; the prior of its training labels turns its
-    // P(x | l) back into P(l | x) (without: 0.416 here).
-    const auto predictions = predictBand(test, vop, forest, nullptr, forest.classPrior());
+    // P(x | l) back into P(l | x) (without: 0.416 here; the full prior: 0.522).
+    const auto predictions = predictBand(test, vop, forest, nullptr, temperedPrior(forest.classPrior(), kPriorPower));
     const LabelScores forestOnly = evaluateLabels(*predictionLabels(*predictions, test), *truth);
     MeanFieldSolver solver(test, predictionSmoothingParams());
     blendPredictions(test, *predictions, 0.5f);
@@ -64,10 +64,10 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     const LabelScores smoothed = evaluateLabels(*test.label, *truth);
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", forestOnly.overallAccuracy,
                 smoothed.overallAccuracy, forestOnly.classAverageAccuracy, smoothed.classAverageAccuracy);
-    // The issue asks for >= 0.60 after mean-field; measured 0.522 (forest) and 0.579 (after
-    // mean-field; 0.542 with the painting CRF's 6 cm and unary weight 1), README "Learning".
-    // Guarded at the measured level.
+    // The issue asks for >= 0.60 after mean-field, and more than the forest alone; measured
+    // 0.514 (forest) and 0.604 (after mean-field; 0.579 with the full prior), README "Learning".
+    // Deterministic for the seed and thread count.
     EXPECT_GE(forestOnly.overallAccuracy, 0.50);
-    EXPECT_GE(smoothed.overallAccuracy, 0.565);
+    EXPECT_GE(smoothed.overallAccuracy, 0.60);
     EXPECT_GT(smoothed.overallAccuracy, forestOnly.overallAccuracy);
 }

@@ -66,6 +66,41 @@ TEST(ForestPrediction, UserLabelledVoxelsAreNotPredicted)
     EXPECT_TRUE(predictions->tree().isValueOn(openvdb::Coord(6, 5, 0)));
 }
 
+TEST(ForestPrediction, TemperedPriorRaisesTheSharesToThePower)
+{
+    const std::vector<float> shares{0.0f, 0.64f, 0.36f};
+    const std::vector<float> none = temperedPrior(shares, 0.0f);
+    EXPECT_EQ(none, std::vector<float>(3, 1.0f)); // power 0: no prior at all
+    EXPECT_EQ(temperedPrior(shares, 1.0f), shares);
+    const std::vector<float> half = temperedPrior(shares, 0.5f);
+    EXPECT_FLOAT_EQ(half[0], 0.0f); // a class the labels never showed stays impossible
+    EXPECT_FLOAT_EQ(half[1], 0.8f);
+    EXPECT_FLOAT_EQ(half[2], 0.6f);
+    EXPECT_THROW(temperedPrior(shares, -0.5f), InputError);
+    EXPECT_THROW(temperedPrior(shares, std::nanf("")), InputError);
+}
+
+TEST(ForestPrediction, ThePriorShiftsPredictionsTowardCommonClasses)
+{
+    const Scene scene = labelledPlane();
+    const StreamingForest forest = planeForest(scene);
+    const VoxelOrientedPatch vop(scene, estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1)));
+    const auto countOf = [&](const std::vector<float>& prior, int label) {
+        const auto labels = predictionLabels(*predictBand(scene, vop, forest, nullptr, prior), scene);
+        size_t n = 0;
+        for (auto it = labels->cbeginValueOn(); it; ++it) n += *it == label;
+        return n;
+    };
+    // The plane's leaves are nearly pure (P_F of the other class about 1e-4), so a prior of a
+    // million to one turns nearly every voxel to class 1, and its square root (a thousand to one)
+    // only the uncertain ones along the colour edge.
+    const std::vector<float> shares{0.0f, 1.0f - 1e-6f, 1e-6f};
+    const size_t none = countOf({}, 1), tempered = countOf(temperedPrior(shares, 0.5f), 1), full = countOf(shares, 1);
+    EXPECT_LE(none, tempered);
+    EXPECT_LT(tempered, full);
+    EXPECT_GT(full, scene.sdf->activeVoxelCount() * 9 / 10) << none << " " << tempered;
+}
+
 TEST(ForestPrediction, UnariesAreNegativeLogProbabilities)
 {
     auto predictions = openvdb::Int64Grid::create(0);

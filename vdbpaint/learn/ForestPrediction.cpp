@@ -111,6 +111,14 @@ openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& fea
     return out;
 }
 
+std::vector<float> temperedPrior(const std::vector<float>& shares, float power)
+{
+    if (!(power >= 0.0f && power <= 2.0f)) throw InputError(fmt::format("class prior power {} is outside [0, 2]", power));
+    std::vector<float> prior(shares.size());
+    std::transform(shares.begin(), shares.end(), prior.begin(), [power](float share) { return std::pow(share, power); });
+    return prior;
+}
+
 openvdb::Int32Grid::Ptr predictionLabels(const openvdb::Int64Grid& predictions, const Scene& scene)
 {
     openvdb::Int32Grid::Ptr labels = scene.createLabelGrid("forest_label");

@@ -25,6 +25,7 @@
 #include "vdbpaint/scene/Scene.h"
 
 #include <memory>
+#include <vector>
 
 namespace vdbpaint {
 
@@ -39,11 +40,27 @@ struct ForestPredictionStats {
 /// forest evaluated on them as one batch. With @a classPrior (one weight per class id), P_F(l) is
 /// multiplied by classPrior[l] and renormalised: the forest is trained on class-balanced samples
 /// (equal numbers per class), so its leaves estimate P(x | l) up to a constant; the prior (the
-/// classes' share of the labelled voxels it was trained on) turns that back into P(l | x).
+/// classes' share of the labelled voxels it was trained on, see temperedPrior) turns that back
+/// into P(l | x).
 /// Deterministic.
 /// @throw InputError when the forest's feature dimension differs from @a features'.
 openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& features, const StreamingForest& forest,
                                     ForestPredictionStats* stats = nullptr, const std::vector<float>& classPrior = {});
+
+/// The class prior predictBand multiplies in: the training labels' class shares raised to
+/// @a power (0: no prior, all ones; 1: the shares as they are). The shares are those of the
+/// painted scene, and on another capture a forest's leaves are less sure than on the scene they
+/// came from, so the full prior (power 1) lets the big classes (wall, floor, cabinet) outvote
+/// the forest where it is right about a small one; see kPriorPower.
+/// @throw InputError unless @a power is in [0, 2].
+std::vector<float> temperedPrior(const std::vector<float>& shares, float power);
+
+/// Default power of temperedPrior. Chosen on ScanNet scene0000_01 painted and predicting
+/// scene0000_00 (the reverse of the figure README reports), after mean-field: overall accuracy
+/// 0.529 / 0.565 / 0.571 / 0.557 / 0.491 at powers 0.25 / 0.5 / 0.75 / 1 / 1.5; 0.5 and 0.75 tie
+/// on overall accuracy, and 0.5 has the higher class-average accuracy (0.515 against 0.420) and
+/// mean IoU (0.362 against 0.329).
+constexpr float kPriorPower = 0.5f;
 
 /// The most probable class of every predicted voxel, as an Int32 grid named "forest_label".
 openvdb::Int32Grid::Ptr predictionLabels(const openvdb::Int64Grid& predictions, const Scene& scene);

@@ -144,8 +144,9 @@ void PaintSession::startTraining()
     if (sampler->classCount() == 0) return;
     const std::vector<size_t> sizes = sampler->classSizes();
     const double total = static_cast<double>(std::accumulate(sizes.begin(), sizes.end(), size_t(0)));
-    mClassPrior.clear();
-    for (size_t n : sizes) mClassPrior.push_back(static_cast<float>(double(n) / total));
+    std::vector<float> shares;
+    for (size_t n : sizes) shares.push_back(static_cast<float>(double(n) / total));
+    mClassPrior = temperedPrior(shares, kPriorPower);
     mSampler = std::move(sampler);
     if (!mTrainer) {
         const VoxelOrientedPatch& f = features();

@@ -165,7 +165,7 @@ private:
     std::unique_ptr<VoxelOrientedPatch> mFeatures;
     std::unique_ptr<BackgroundTrainer> mTrainer;
     std::shared_ptr<TrainingSampler> mSampler;
-    std::vector<float> mClassPrior;
+    std::vector<float> mClassPrior; ///< temperedPrior of the class shares of the latest training labels
     std::chrono::steady_clock::time_point mLabelsTaken;
     std::future<SampleBatch> mNextBatch;
     size_t mSamplesQueued = 0;
