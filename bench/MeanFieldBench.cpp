@@ -187,9 +187,9 @@ void BM_MeanFieldLocalStroke(benchmark::State& state, MeanFieldMethod method)
     state.counters["voxels_per_update"] = benchmark::Counter(double(updated), benchmark::Counter::kAvgIterations);
 }
 
-// Fast: (threads, stencil offsets); 24 is the default, 48 and 72 trade speed for agreement.
+// Fast: (threads, stencil offsets); 40 is the default, 24 trades agreement for speed, 48 and 72 speed for agreement.
 BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, fast, MeanFieldMethod::Fast)->ArgNames({"threads", "stencil"})
-    ->Args({1, 24})->Args({2, 24})->Args({2, 48})->Args({2, 72})->Unit(benchmark::kMillisecond)->UseRealTime()
+    ->Args({1, 40})->Args({2, 40})->Args({2, 24})->Args({2, 48})->Args({2, 72})->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(3)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, reference, MeanFieldMethod::Reference)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);

@@ -65,8 +65,8 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", forestOnly.overallAccuracy,
                 smoothed.overallAccuracy, forestOnly.classAverageAccuracy, smoothed.classAverageAccuracy);
     // The issue asks for >= 0.60 after mean-field, and more than the forest alone; measured
-    // 0.514 (forest) and 0.604 (after mean-field; 0.579 with the full prior), README "Learning".
-    // Deterministic for the seed and thread count.
+    // 0.514 (forest) and 0.626 (after mean-field), README "Learning". Deterministic for the seed
+    // and thread count.
     EXPECT_GE(forestOnly.overallAccuracy, 0.50);
     EXPECT_GE(smoothed.overallAccuracy, 0.60);
     EXPECT_GT(smoothed.overallAccuracy, forestOnly.overallAccuracy);

@@ -71,9 +71,8 @@ TEST(ScanNetLabel, FastSolverAgreesWithTheReference)
     for (auto it = reference.gtLabel->cbeginValueOn(); it; ++it, ++total)
         agree += fast.label->tree().getValue(it.getCoord()) == reference.label->tree().getValue(it.getCoord());
     std::printf("fast vs reference: %.4f of band voxels, %.4f of point voxels agree\n", band.overallAccuracy, double(agree) / total);
-    // The issue asks for >= 0.98; measured 0.934 of band voxels with the default 24 offsets
-    // (README "Figures": 0.947 with 48, 0.970 with 72): the sampled stencil moves boundaries
-    // between classes by a voxel or two. Guarded here at the measured level.
-    EXPECT_GE(band.overallAccuracy, 0.92);
-    EXPECT_GE(double(agree) / total, 0.92);
+    // The issue asks for >= 0.98; measured 0.987 of band voxels with the default 40 isotropic
+    // offsets (README "Figures"; a pseudo-random sample of 24 agreed on 0.934).
+    EXPECT_GE(band.overallAccuracy, 0.98);
+    EXPECT_GE(double(agree) / total, 0.98);
 }

@@ -58,6 +58,126 @@ inline int largestChange(const ClassDistribution& a, const ClassDistribution& b)
     return largest;
 }
 
+/// The fast solver's stencil: the 6 face neighbours and @a pairs pairs +-o of the other @a ball
+/// offsets (@a reach: the ball's radius in voxels), chosen so that the sample is as isotropic as
+/// the ball. Criterion: for every direction n (a fixed Fibonacci hemisphere) and every distance t
+/// along it, the share of stencil offsets with o.n > t should be the ball's share. That share is
+/// how much of a neighbourhood a label front at distance t covers, so it sets how fast fronts
+/// advance and where two of them meet; a random sample moves them differently in different
+/// directions. Greedy selection, then the best swap of each chosen pair until none lowers the
+/// squared error. Deterministic; returns indices into @a ball.
+std::vector<size_t> isotropicSample(const std::vector<std::array<int, 3>>& ball, int reach, size_t pairs)
+{
+    constexpr int kDirections = 100, kDistances = 25;
+    // below[o * kDirections + d]: how many of the distances t_k = -reach + 2 reach (k + 1/2) / K
+    // lie below offset o's projection on direction d (o is beyond t_k for those k).
+    std::vector<int> below(ball.size() * kDirections);
+    for (int d = 0; d < kDirections; ++d) {
+        const float z = (float(d) + 0.5f) / kDirections, r = std::sqrt(1.0f - z * z), phi = float(d) * 2.39996323f; // golden angle
+        const float nx = r * std::cos(phi), ny = r * std::sin(phi);
+        for (size_t o = 0; o < ball.size(); ++o) {
+            const float p = float(ball[o][0]) * nx + float(ball[o][1]) * ny + float(ball[o][2]) * z;
+            const float k = (p + float(reach)) * kDistances / (2.0f * float(reach)) - 0.5f;
+            below[o * kDirections + size_t(d)] = std::clamp(static_cast<int>(std::floor(k)) + 1, 0, kDistances);
+        }
+    }
+    std::vector<double> target(kDirections * kDistances, 0.0); // the ball's shares
+    for (size_t o = 0; o < ball.size(); ++o)
+        for (int d = 0; d < kDirections; ++d)
+            for (int k = 0; k < below[o * kDirections + size_t(d)]; ++k) target[size_t(d * kDistances + k)] += 1.0 / double(ball.size());
+
+    std::vector<size_t> faces, candidates, picked;
+    std::vector<size_t> opposite(ball.size());
+    for (size_t i = 0; i < ball.size(); ++i) {
+        const auto& o = ball[i];
+        opposite[i] = size_t(std::find(ball.begin(), ball.end(), std::array<int, 3>{-o[0], -o[1], -o[2]}) - ball.begin());
+        if (std::abs(o[0]) + std::abs(o[1]) + std::abs(o[2]) == 1) faces.push_back(i);
+        else if (o > std::array<int, 3>{0, 0, 0}) candidates.push_back(i); // one of each +-pair
+    }
+    std::vector<int> counts(target.size(), 0);
+    const auto add = [&](size_t o, int sign) {
+        for (int d = 0; d < kDirections; ++d)
+            for (int k = 0, end = below[o * kDirections + size_t(d)]; k < end; ++k) counts[size_t(d * kDistances + k)] += sign;
+    };
+    for (const size_t f : faces) add(f, 1);
+    std::vector<bool> taken(ball.size(), false);
+    // prefix[d * (K + 1) + k]: sum over j < k of the residual counts / n - target at direction d.
+    std::vector<double> prefix(kDirections * (kDistances + 1));
+    double n = 1.0, error = 0.0;
+    const auto setSize = [&](size_t size) {
+        n = double(size);
+        error = 0.0;
+        for (int d = 0; d < kDirections; ++d) {
+            double sum = 0.0;
+            prefix[size_t(d * (kDistances + 1))] = 0.0;
+            for (int k = 0; k < kDistances; ++k) {
+                const double r = counts[size_t(d * kDistances + k)] / n - target[size_t(d * kDistances + k)];
+                error += r * r;
+                prefix[size_t(d * (kDistances + 1) + k + 1)] = (sum += r);
+            }
+        }
+    };
+    // Change of the squared error when the pair (o, -o) joins at the current n: each offset adds
+    // 1/n to the residuals below its count, the nearer one's range twice.
+    const auto gain = [&](size_t o) {
+        double delta = 0.0;
+        for (int d = 0; d < kDirections; ++d) {
+            const int a = below[o * kDirections + size_t(d)], b = below[opposite[o] * kDirections + size_t(d)];
+            const int lo = std::min(a, b), hi = std::max(a, b);
+            const double* pre = &prefix[size_t(d * (kDistances + 1))];
+            delta += 2.0 / n * (pre[hi] + pre[lo]) + (hi + 3.0 * lo) / (n * n);
+        }
+        return delta;
+    };
+    const auto bestCandidate = [&]() {
+        size_t best = candidates.size();
+        double bestDelta = 0.0;
+        for (size_t c = 0; c < candidates.size(); ++c) {
+            if (taken[candidates[c]]) continue;
+            const double delta = gain(candidates[c]);
+            if (best == candidates.size() || delta < bestDelta) {
+                best = c;
+                bestDelta = delta;
+            }
+        }
+        return std::pair{best, bestDelta};
+    };
+    const auto take = [&](size_t o, bool on) {
+        taken[o] = on;
+        add(o, on ? 1 : -1);
+        add(opposite[o], on ? 1 : -1);
+    };
+    const size_t size = faces.size() + 2 * std::min(pairs, candidates.size());
+    for (size_t step = 0; step < pairs && step < candidates.size(); ++step) {
+        setSize(faces.size() + 2 * (picked.size() + 1));
+        const size_t best = bestCandidate().first;
+        picked.push_back(candidates[best]);
+        take(candidates[best], true);
+    }
+    setSize(size);
+    for (bool improved = true; improved;) {
+        improved = false;
+        for (size_t& p : picked) {
+            const double before = error;
+            take(p, false);
+            setSize(size); // n stays, the residuals lose p
+            const auto [best, delta] = bestCandidate();
+            if (best < candidates.size() && error + delta < before - 1e-12 && candidates[best] != p) {
+                p = candidates[best];
+                improved = true;
+            }
+            take(p, true);
+            setSize(size);
+        }
+    }
+    std::vector<size_t> chosen = faces;
+    for (const size_t p : picked) {
+        chosen.push_back(p);
+        chosen.push_back(opposite[p]);
+    }
+    return chosen;
+}
+
 /// Q of an absent neighbour leaf: no classes.
 const std::array<int64_t, kLeafVoxels> kEmptyLeaf{};
 
@@ -130,28 +250,13 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
                 mStencil.push_back({i, j, k, static_cast<float>(std::exp(-d2 / (2 * params.sigmaP * params.sigmaP)))});
             }
     if (params.method == MeanFieldMethod::Fast && mStencil.size() > size_t(params.fastStencilSize)) {
-        // The 6 face neighbours (they connect every voxel to every other; a regular sub-lattice
-        // would split the band into independent sub-grids) and a fixed pseudo-random sample of
-        // the rest of the ball, so the average over the sample estimates the full one.
-        std::vector<Offset> faces, rest;
-        for (const Offset& o : mStencil) {
-            if (std::abs(o.dx) + std::abs(o.dy) + std::abs(o.dz) == 1) faces.push_back(o);
-            else if (std::make_tuple(o.dx, o.dy, o.dz) > std::make_tuple(0, 0, 0)) rest.push_back(o); // one of each +-pair
-        }
-        // Ordered by a hash of the offset: the same sample with any standard library.
-        const auto hash = [](const Offset& o) {
-            uint64_t h = (uint64_t(uint32_t(o.dx)) * 73856093u) ^ (uint64_t(uint32_t(o.dy)) * 19349663u) ^ (uint64_t(uint32_t(o.dz)) * 83492791u);
-            h ^= h >> 33;
-            h *= 0xff51afd7ed558ccdull;
-            return h ^ (h >> 33);
-        };
-        std::sort(rest.begin(), rest.end(), [&](const Offset& a, const Offset& b) { return hash(a) < hash(b); });
-        rest.resize(std::min(rest.size(), (size_t(params.fastStencilSize) - faces.size()) / 2));
         // Symmetric (o and -o): a one-sided sample would let labels spread faster one way, and
         // move the boundaries where two classes compete.
-        for (size_t i = 0, n = rest.size(); i < n; ++i) rest.push_back({-rest[i].dx, -rest[i].dy, -rest[i].dz, rest[i].positionKernel});
-        mStencil = faces;
-        mStencil.insert(mStencil.end(), rest.begin(), rest.end());
+        std::vector<std::array<int, 3>> ball;
+        for (const Offset& o : mStencil) ball.push_back({o.dx, o.dy, o.dz});
+        std::vector<Offset> sample;
+        for (const size_t i : internal::isotropicSample(ball, reach, (size_t(params.fastStencilSize) - 6) / 2)) sample.push_back(mStencil[i]);
+        mStencil = sample;
     }
     if (mStencil.empty()) throw InputError("mean-field radius gives an empty neighbourhood");
     // In memory order of the neighbours (x-major leaf offsets): the messages are integer sums, so

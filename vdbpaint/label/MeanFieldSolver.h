@@ -32,10 +32,14 @@
 /// similar colours and normals, not across edges, where lambda is small.
 ///
 /// Solvers. Both visit the neighbourhood ball; the reference visits every voxel in it, the fast
-/// one a fixed sample of @c fastStencilSize offsets: the 6 face neighbours and a pseudo-random
-/// (fixed seed) subset of the rest, so its average estimates the full one. (A regular lattice of
-/// every s-th voxel was tried first: it splits the band into s^3 sub-grids that never exchange
-/// labels.) lambda_ij depends on positions, colours and normals only, so refresh() computes it
+/// one a fixed sample of @c fastStencilSize offsets: the 6 face neighbours and symmetric pairs of
+/// the rest, chosen so that the sample is as isotropic as the ball (for every direction, the
+/// share of offsets beyond each distance along it is the ball's), so its average estimates the
+/// full one and label fronts advance as fast in every direction as the reference's. On ScanNet
+/// the MPM labels agree with the reference's on 97.0 / 98.1 / 98.7 / 99.3 % of band voxels at
+/// 24 / 36 / 40 / 48 offsets; a pseudo-random sample of 24 agreed on 93.4 %, of 96 on 98.6 %.
+/// (A regular lattice of every s-th voxel was tried first: it splits the band into s^3
+/// sub-grids that never exchange labels.) lambda_ij depends on positions, colours and normals only, so refresh() computes it
 /// once per voxel and stencil offset and caches it in 8 bits (1 + round(254 lambda / lambda_max);
 /// 0 = no band neighbour there): an iteration then reads one byte per neighbour instead of its
 /// colour and normal and two kernel evaluations. The cache costs one byte per stencil offset per
@@ -75,7 +79,7 @@ struct MeanFieldParams {
     double sigmaN = 0.3;        ///< unit-normal difference
     double thetaBackground = 0.05;///< eq. (5): cost of a non-background class where nothing is known
     double confidence = 0.99;   ///< skip voxels at least this sure (adaptive scheduling); > 1 disables
-    int fastStencilSize = 24;   ///< Fast: number of stencil offsets (>= 6)
+    int fastStencilSize = 40;   ///< Fast: number of stencil offsets (>= 6); at 40 the labels agree with the reference on 98.7 % (ScanNet; 36: 98.1 %)
     double tolerance = 0.02;    ///< converged when no label changes and no Q_i(l) moves by more
 };
 
