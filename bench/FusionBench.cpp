@@ -49,13 +49,19 @@ void BM_Integrate640x480(benchmark::State& state)
     static const std::vector<vdbpaint::RgbdFrame> frames = loadFrames(source);
     vdbpaint::Scene scene(0.006, 0.024);
     vdbpaint::TsdfIntegrator integrator(scene, vdbpaint::FusionParams{});
-    size_t n = 0, voxels = 0;
+    size_t n = 0, voxels = 0, leaves = 0, bricks = 0;
     for (auto _ : state) {
-        voxels += integrator.integrate(frames[n % frames.size()]).voxelsUpdated;
+        const vdbpaint::IntegrationStats stats = integrator.integrate(frames[n % frames.size()]);
+        voxels += stats.voxelsUpdated;
+        leaves += stats.leaves;
+        bricks += stats.bricks;
         ++n;
     }
     state.SetLabel(source);
     state.counters["voxels_per_frame"] = benchmark::Counter(double(voxels) / double(n));
+    // Visited voxels are 64 per brick: what the projection pass costs, against what is updated.
+    state.counters["leaves_per_frame"] = benchmark::Counter(double(leaves) / double(n));
+    state.counters["bricks_per_frame"] = benchmark::Counter(double(bricks) / double(n));
 }
 BENCHMARK(BM_Integrate640x480)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(100)->Repetitions(5)->ReportAggregatesOnly(true);
 
