@@ -136,7 +136,8 @@ TEST(ViewerScript, ALassoEnclosesWhatItSurrounds)
     TempDir dir;
     // A lasso of class 1 around most of the red half (x < 0, the left of the image), then
     // mean-field. (Where a lone class spreads beyond it depends on how long mean-field runs.)
-    const CliResult r = runOnSlab(dir.path, "class 1\nlasso 20 20 140 20 140 220 20 220\nwait 500\n", "--save enclosed.vdb");
+    // The wait leaves mean-field time to settle (3 s: a sanitizer build on a loaded machine needed more than 0.5 s).
+    const CliResult r = runOnSlab(dir.path, "class 1\nlasso 20 20 140 20 140 220 20 220\nwait 3000\n", "--save enclosed.vdb");
     ASSERT_EQ(r.rc, 0) << r.out;
     EXPECT_NE(r.out.find("enclosed"), std::string::npos) << r.out;
     const Scene enclosed = Scene::load(dir.path / "enclosed.vdb");
