@@ -86,11 +86,16 @@ std::vector<size_t> isotropicSample(const std::vector<std::array<int, 3>>& ball,
         for (int d = 0; d < kDirections; ++d)
             for (int k = 0; k < below[o * kDirections + size_t(d)]; ++k) target[size_t(d * kDistances + k)] += 1.0 / double(ball.size());
 
+    // Index of every offset in a (2 reach + 1)^3 cube, to find each offset's opposite.
+    const int width = 2 * reach + 1;
+    const auto cell = [&](int x, int y, int z) { return size_t(((x + reach) * width + y + reach) * width + z + reach); };
+    std::vector<size_t> indexOf(size_t(width) * width * width, ball.size());
+    for (size_t i = 0; i < ball.size(); ++i) indexOf[cell(ball[i][0], ball[i][1], ball[i][2])] = i;
     std::vector<size_t> faces, candidates, picked;
     std::vector<size_t> opposite(ball.size());
     for (size_t i = 0; i < ball.size(); ++i) {
         const auto& o = ball[i];
-        opposite[i] = size_t(std::find(ball.begin(), ball.end(), std::array<int, 3>{-o[0], -o[1], -o[2]}) - ball.begin());
+        opposite[i] = indexOf[cell(-o[0], -o[1], -o[2])];
         if (std::abs(o[0]) + std::abs(o[1]) + std::abs(o[2]) == 1) faces.push_back(i);
         else if (o > std::array<int, 3>{0, 0, 0}) candidates.push_back(i); // one of each +-pair
     }
