@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <bitset>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -152,9 +153,23 @@ struct LeafSet {
 /// Weight of an observation one truncation behind the surface (the ramp's floor, > 0 so that a
 /// voxel's first observation always counts).
 constexpr float kMinBehindWeight = 0.05f;
-using Column = Eigen::Array<float, kBrickDim, 1>;
-using ColumnI = Eigen::Array<int, kBrickDim, 1>;
-const Column kColumnIndex = Column::LinSpaced(kBrickDim, 0.0f, float(kBrickDim - 1));
+// A brick column of 4 voxels in one register (GCC/Clang vector extensions: SSE on x86-64, NEON on
+// ARM). Eigen's 4-arrays compiled their comparisons and int casts to scalar branches here.
+static_assert(kBrickDim == 4, "a column is one 4-lane register");
+using Column = float __attribute__((vector_size(16)));
+using ColumnMask = int32_t __attribute__((vector_size(16))); ///< lanes -1 (true) or 0
+using ColumnIndex = int32_t __attribute__((vector_size(16)));
+constexpr Column kColumnIndex = {0.0f, 1.0f, 2.0f, 3.0f};
+inline Column columnMin(Column a, Column b) { return a < b ? a : b; }
+inline Column columnMax(Column a, Column b) { return a > b ? a : b; }
+inline Column loadColumn(const float* p)
+{
+    Column c;
+    std::memcpy(&c, p, sizeof c);
+    return c;
+}
+inline void storeColumn(float* p, Column c) { std::memcpy(p, &c, sizeof c); }
+inline unsigned laneBits(ColumnMask m) { return unsigned(m[0] & 1) | unsigned(m[1] & 2) | unsigned(m[2] & 4) | unsigned(m[3] & 8); }
 
 /// Updates the voxels of a leaf's touched bricks from the frame. Returns how many were updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
@@ -179,15 +194,13 @@ size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* de
     const float maxU = float(cam.width) - 0.5f, maxV = float(cam.height) - 0.5f;
     // Voxels nearer than this cannot reach valid depth; it also keeps 1/Z away from Z <= 0.
     const float nearZ = minDepth - truncation;
+    const float invTruncation = 1.0f / truncation;
     LeafT::NodeMaskType touched;
 
     // Each brick column of 4 voxels runs branch-free through projection, depth gather and the band
     // test (the band test's outcome is data-dependent: branching on it mispredicts); only the
     // voxels that pass are then updated.
-    size_t updated = 0;
-    alignas(16) float Zs[kBrickDim], sd[kBrickDim];
-    alignas(16) int pixel[kBrickDim];
-    const int lastPixel = w * cam.height - 1;
+    const float lastU = float(cam.width - 1), lastV = float(cam.height - 1);
     for (int brick = 0; brick < 8; ++brick) {
       if (!(leaf.bricks & (1u << brick))) continue;
       const int bx = (brick >> 2) * kBrickDim, by = ((brick >> 1) & 1) * kBrickDim, bz = (brick & 1) * kBrickDim;
@@ -195,47 +208,49 @@ size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* de
         for (int y = by; y < by + kBrickDim; ++y) {
             const Eigen::Vector3f q = base + step.col(0) * float(x) + step.col(1) * float(y) + step.col(2) * float(bz);
             const int offset0 = (x << 6) | (y << 3) | bz;
-            // Eigen packets: the projection of the 4 voxels of the brick column at once.
             const Column A = q.x() + dzA * kColumnIndex, B = q.y() + dzB * kColumnIndex, Z = q.z() + dzZ * kColumnIndex;
-            const Column invZ = Z.max(1e-3f).inverse();
+            const Column invZ = 1.0f / columnMax(Z, Column{} + 1e-3f);
             const Column uf = A * invZ, vf = B * invZ;
-            const auto in = (Z >= nearZ) && (uf >= -0.5f) && (vf >= -0.5f) && (uf < maxU) && (vf < maxV);
-            const ColumnI p = ((vf + 0.5f).cast<int>() * w + (uf + 0.5f).cast<int>()).max(0).min(lastPixel);
-            unsigned inside = 0;
-            for (int z = 0; z < kBrickDim; ++z) {
-                pixel[z] = p[z];
-                Zs[z] = Z[z];
-                inside |= unsigned(in[z]) << z;
-            }
-            if (!inside) continue;
-            unsigned valid = 0;
-            for (int z = 0; z < kBrickDim; ++z) {
-                const float d = depthData[pixel[z]];
-                const float dist = d - Zs[z];
-                sd[z] = dist;
-                valid |= unsigned(d >= minDepth && d <= maxDepth && dist >= -truncation && dist <= farthestFront) << z;
-            }
-            valid &= inside;
+            const ColumnMask inside = (Z >= nearZ) & (uf >= -0.5f) & (vf >= -0.5f) & (uf < maxU) & (vf < maxV);
+            if (!laneBits(inside)) continue;
+            // Clamped before the conversion, so lanes outside the image stay in int range.
+            const ColumnIndex pu = __builtin_convertvector(columnMin(columnMax(uf + 0.5f, Column{}), Column{} + lastU), ColumnIndex);
+            const ColumnIndex pv = __builtin_convertvector(columnMin(columnMax(vf + 0.5f, Column{}), Column{} + lastV), ColumnIndex);
+            const ColumnIndex pixel = pv * w + pu;
+            const Column d = {depthData[pixel[0]], depthData[pixel[1]], depthData[pixel[2]], depthData[pixel[3]]};
+            const Column sd = d - Z;
+            const ColumnMask on = inside & (d >= minDepth) & (d <= maxDepth) & (sd >= -truncation) & (sd <= farthestFront);
+            const unsigned valid = laneBits(on);
             if (!valid) continue;
             touched.getWord<uint8_t>(offset0 >> 3) |= static_cast<uint8_t>(valid << bz);
-            for (unsigned m = valid; m; m &= m - 1, ++updated) {
-                const int z = __builtin_ctz(m);
-                const int i = offset0 | z;
-                // Curless & Levoy: full weight in front of the measured surface, ramping down
-                // behind it, where the measurement says least about the voxel.
-                const float wn = sd[z] >= 0.0f ? 1.0f : std::max(kMinBehindWeight, 1.0f + sd[z] / truncation);
-                const float w0 = weight[i];
-                const float inv1 = 1.0f / (w0 + wn);
-                sdf[i] = (sdf[i] * w0 + wn * std::min(sd[z], truncation)) * inv1;
-                weight[i] = std::min(w0 + wn, maxWeight);
-                if constexpr (kColor) {
-                    const uint8_t* c = colorData + 3 * pixel[z];
-                    const float keep = w0 * inv1, add = wn * inv1 * (1.0f / 255.0f);
-                    openvdb::Vec3f& out = rgb[i];
-                    out[0] = out[0] * keep + float(c[0]) * add;
-                    out[1] = out[1] * keep + float(c[1]) * add;
-                    out[2] = out[2] * keep + float(c[2]) * add;
-                }
+            // The column is updated as one vector (which lanes pass is data-dependent: a loop over
+            // them mispredicts); a lane that fails keeps its values exactly: keep 1, add 0.
+            // Curless & Levoy: full weight in front of the measured surface, ramping down behind
+            // it, where the measurement says least about the voxel.
+            const Column ramp = columnMin(Column{} + 1.0f, columnMax(Column{} + kMinBehindWeight, 1.0f + sd * invTruncation));
+            const Column wn = on ? ramp : Column{};
+            const Column w0 = loadColumn(weight + offset0);
+            const Column total = w0 + wn;
+            const Column inv1 = 1.0f / columnMax(total, Column{} + 1e-6f);
+            const Column keep = on ? w0 * inv1 : Column{} + 1.0f, add = wn * inv1;
+            const Column target = on ? columnMin(sd, Column{} + truncation) : Column{}; // sd may be NaN off the band
+            storeColumn(sdf + offset0, loadColumn(sdf + offset0) * keep + add * target);
+            storeColumn(weight + offset0, columnMin(total, Column{} + maxWeight));
+            if constexpr (kColor) {
+                // 4 RGB voxels are 12 floats: three registers, with keep and add spread to match.
+                float* out = &rgb[offset0][0];
+                const Column addColor = add * (1.0f / 255.0f);
+                const uint8_t* c0 = colorData + 3 * pixel[0];
+                const uint8_t* c1 = colorData + 3 * pixel[1];
+                const uint8_t* c2 = colorData + 3 * pixel[2];
+                const uint8_t* c3 = colorData + 3 * pixel[3];
+                const Column in0 = {float(c0[0]), float(c0[1]), float(c0[2]), float(c1[0])};
+                const Column in1 = {float(c1[1]), float(c1[2]), float(c2[0]), float(c2[1])};
+                const Column in2 = {float(c2[2]), float(c3[0]), float(c3[1]), float(c3[2])};
+                constexpr ColumnIndex s0 = {0, 0, 0, 1}, s1 = {1, 1, 2, 2}, s2 = {2, 3, 3, 3};
+                storeColumn(out, loadColumn(out) * __builtin_shuffle(keep, s0) + in0 * __builtin_shuffle(addColor, s0));
+                storeColumn(out + 4, loadColumn(out + 4) * __builtin_shuffle(keep, s1) + in1 * __builtin_shuffle(addColor, s1));
+                storeColumn(out + 8, loadColumn(out + 8) * __builtin_shuffle(keep, s2) + in2 * __builtin_shuffle(addColor, s2));
             }
         }
       }
@@ -244,31 +259,7 @@ size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* de
     leaf.sdf->setValueMask(leaf.sdf->getValueMask() | touched);
     leaf.weight->setValueMask(leaf.weight->getValueMask() | touched);
     if constexpr (kColor) leaf.color->setValueMask(leaf.color->getValueMask() | touched);
-    return updated;
-}
-
-/// Asks for the touched bricks of a leaf's buffers while the previous leaf is integrated: the
-/// update loop is bound by the latency of these (cold) cache lines, not by arithmetic.
-inline void prefetchLeaf(const LeafSet& leaf)
-{
-    const char* sdf = reinterpret_cast<const char*>(leaf.sdf->buffer().data());
-    const char* weight = reinterpret_cast<const char*>(leaf.weight->buffer().data());
-    const char* rgb = leaf.color ? reinterpret_cast<const char*>(leaf.color->buffer().data()) : nullptr;
-    for (int brick = 0; brick < 8; ++brick) {
-        if (!(leaf.bricks & (1u << brick))) continue;
-        const int bx = (brick >> 2) * kBrickDim, by = ((brick >> 1) & 1) * kBrickDim, bz = (brick & 1) * kBrickDim;
-        for (int x = bx; x < bx + kBrickDim; ++x)
-            for (int y = by; y < by + kBrickDim; y += 2) {
-                const int i = (x << 6) | (y << 3) | bz;
-                __builtin_prefetch(sdf + 4 * i, 1);
-                __builtin_prefetch(weight + 4 * i, 1);
-                if (rgb) {
-                    __builtin_prefetch(rgb + 12 * i, 1);
-                    __builtin_prefetch(rgb + 12 * i + 64, 1);
-                    __builtin_prefetch(rgb + 12 * (i + 8), 1);
-                }
-            }
-    }
+    return touched.countOn(); // a voxel is updated at most once a frame
 }
 
 /// Orders leaves by where their centres project, in 32-pixel tiles, so that consecutive leaves
@@ -371,7 +362,6 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
         tbb::blocked_range<size_t>(0, leaves.size(), 16), size_t(0),
         [&](const tbb::blocked_range<size_t>& range, size_t count) {
             for (size_t i = range.begin(); i < range.end(); ++i) {
-                if (i + 1 < range.end()) prefetchLeaf(leaves[i + 1]);
                 count += useColor ? integrateLeaf<true>(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
                                                          mParams.maxWeight, float(voxel), float(trunc), farthestFront)
                                   : integrateLeaf<false>(leaves[i], cam, depthData, nullptr, minDepth, maxDepth,
