@@ -9,6 +9,9 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <array>
+#include <deque>
+#include <unordered_map>
 #include <bitset>
 #include <cmath>
 #include <cstring>
@@ -25,19 +28,68 @@ constexpr int kLeafDim = static_cast<int>(LeafT::DIM);
 
 constexpr int kBrickDim = kLeafDim / 2; ///< a leaf is 2x2x2 bricks of 4^3 voxels
 
-/// Packs the leaf containing a voxel (20 bits an axis) and the voxel's brick in that leaf (3 bits)
-/// into one 64-bit key, so band samples sort, de-duplicate and group by leaf cheaply.
-inline uint64_t packBrick(int x, int y, int z)
+/// floor() as an int without SSE4.1's roundss (std::floor's emulation was a fifth of the band
+/// sampling). @a v must be within int range.
+inline int floorToInt(float v)
 {
-    const auto f = [](int v) { return static_cast<uint64_t>(static_cast<uint32_t>((v >> 3) + (1 << 19))) & 0xFFFFF; };
-    const uint64_t brick = static_cast<uint64_t>((((x >> 2) & 1) << 2) | (((y >> 2) & 1) << 1) | ((z >> 2) & 1));
-    return (f(x) << 43) | (f(y) << 23) | (f(z) << 3) | brick;
+    const int i = static_cast<int>(v); // toward zero
+    return i - (static_cast<float>(i) > v);
 }
-inline openvdb::Coord leafOfKey(uint64_t k)
-{
-    const auto g = [](uint64_t v) { return (static_cast<int>(v & 0xFFFFF) - (1 << 19)) * 8; };
-    return openvdb::Coord(g(k >> 43), g(k >> 23), g(k >> 3));
-}
+
+/// The bricks the band passes through, as one byte per leaf (bit 4 bx + 2 by + bz for brick
+/// (bx, by, bz)), in dense blocks of 8^3 leaves found through a hash map: consecutive samples
+/// mostly fall in the same block, so a sample costs a byte OR and no hashing (a hash table of
+/// leaves cost three times as much).
+class BandBrickMask {
+public:
+    static constexpr int kLog2 = 3, kDim = 1 << kLog2; ///< leaves per block along an axis
+    using Block = std::array<uint8_t, kDim * kDim * kDim>;
+
+    /// Marks the brick holding voxel @a ijk.
+    void mark(const openvdb::Coord& ijk)
+    {
+        const openvdb::Coord leaf(ijk.x() >> 3, ijk.y() >> 3, ijk.z() >> 3);
+        const openvdb::Coord block(leaf.x() >> kLog2, leaf.y() >> kLog2, leaf.z() >> kLog2);
+        if (block != mCurrentOrigin || !mCurrent) {
+            mCurrent = &blockAt(block);
+            mCurrentOrigin = block;
+        }
+        const int local = ((leaf.x() & (kDim - 1)) << (2 * kLog2)) | ((leaf.y() & (kDim - 1)) << kLog2) | (leaf.z() & (kDim - 1));
+        (*mCurrent)[local] |= static_cast<uint8_t>(1u << (((ijk.x() >> 2) & 1) << 2 | ((ijk.y() >> 2) & 1) << 1 | ((ijk.z() >> 2) & 1)));
+    }
+    void merge(const BandBrickMask& other)
+    {
+        for (const auto& [origin, index] : other.mIndex) {
+            Block& mine = blockAt(origin);
+            const Block& theirs = other.mBlocks[index];
+            for (size_t i = 0; i < mine.size(); ++i) mine[i] = static_cast<uint8_t>(mine[i] | theirs[i]);
+        }
+    }
+    /// Calls visit(leaf origin, brick bits) for every leaf with a marked brick.
+    template <typename Visit> void forEachLeaf(Visit&& visit) const
+    {
+        for (const auto& [origin, index] : mIndex) {
+            const Block& b = mBlocks[index];
+            for (int i = 0; i < int(b.size()); ++i)
+                if (b[size_t(i)])
+                    visit(openvdb::Coord(((origin.x() << kLog2) | (i >> (2 * kLog2))) << 3,
+                                         ((origin.y() << kLog2) | ((i >> kLog2) & (kDim - 1))) << 3,
+                                         ((origin.z() << kLog2) | (i & (kDim - 1))) << 3), b[size_t(i)]);
+        }
+    }
+
+private:
+    Block& blockAt(const openvdb::Coord& origin)
+    {
+        const auto [it, added] = mIndex.emplace(origin, mBlocks.size());
+        if (added) mBlocks.emplace_back().fill(0);
+        return mBlocks[it->second];
+    }
+    std::unordered_map<openvdb::Coord, size_t> mIndex; ///< block (leaf coordinates >> kLog2) -> mBlocks
+    std::deque<Block> mBlocks;                          ///< deque: references stay valid as it grows
+    Block* mCurrent = nullptr;
+    openvdb::Coord mCurrentOrigin;
+};
 
 /// A leaf the band passes through, and which of its 8 bricks (bit = 4 bx + 2 by + bz) it touches.
 struct BandLeaf {
@@ -75,71 +127,57 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
     const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy), cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
     const int blockRows = (depth.rows + block - 1) / block;
 
-    tbb::enumerable_thread_specific<std::vector<uint64_t>> local;
+    tbb::enumerable_thread_specific<BandBrickMask> local;
     tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 4), [&](const tbb::blocked_range<int>& range) {
-        std::vector<uint64_t>& keys = local.local();
-        // A small direct-mapped cache of recent keys: neighbouring pixels mostly hit the same few
-        // bricks, so this removes nearly all duplicates before the merge.
-        constexpr size_t kCache = 512;
-        uint64_t recent[kCache];
-        std::fill(recent, recent + kCache, ~uint64_t(0));
-        const auto sample = [&](int u, int v) {
-            const float z = depth.ptr<float>(v)[u];
-            if (!(z >= minDepth && z <= maxDepth)) return;
+        BandBrickMask& mask = local.local();
+        // Marks the bricks along the ray through pixel (u, v) from z - truncation to z + truncation.
+        const auto sample = [&](float u, float v, float z) {
             // Points along the ray, in index space: start + s * step (incremental, in float: the
             // grid coordinates stay below 2^20, far inside float's exact integers).
-            const Eigen::Vector3f ray = r * Eigen::Vector3f((float(u) - cx) / fx, (float(v) - cy) / fy, 1.0f) * inv;
+            const Eigen::Vector3f ray = r * Eigen::Vector3f((u - cx) / fx, (v - cy) / fy, 1.0f) * inv;
             Eigen::Vector3f w = ray * (z - trunc) + t;
             const Eigen::Vector3f step = ray * spacing;
-            for (int s = 0; s < alongRay; ++s, w += step) {
-                const uint64_t key = packBrick(static_cast<int>(std::floor(w.x())), static_cast<int>(std::floor(w.y())),
-                                               static_cast<int>(std::floor(w.z())));
-                uint64_t& slot = recent[(key ^ (key >> 23) ^ (key >> 43)) % kCache];
-                if (slot == key) continue;
-                slot = key;
-                keys.push_back(key);
-            }
+            for (int s = 0; s < alongRay; ++s, w += step)
+                mask.mark(openvdb::Coord(floorToInt(w.x()), floorToInt(w.y()), floorToInt(w.z())));
         };
         for (int by = range.begin(); by < range.end(); ++by) {
             const int v0 = by * block, v1 = std::min(depth.rows, v0 + block);
             for (int u0 = 0; u0 < depth.cols; u0 += block) {
                 const int u1 = std::min(depth.cols, u0 + block);
-                const float zBlock = depth.ptr<float>(v0)[u0];
-                const int step = zBlock > 0 ? std::clamp(static_cast<int>(reach / zBlock), 1, block) : 1;
-                if (step == block) sample(u0, v0);
-                else
+                // The block's farthest valid depth sets the spacing (the footprint grows with depth).
+                float zFar = 0.0f, zNear = maxDepth;
+                for (int v = v0; v < v1; ++v) {
+                    const float* row = depth.ptr<float>(v);
+                    for (int u = u0; u < u1; ++u) {
+                        const bool valid = row[u] >= minDepth && row[u] <= maxDepth;
+                        zFar = std::max(zFar, valid ? row[u] : 0.0f);
+                        zNear = std::min(zNear, valid ? row[u] : maxDepth);
+                    }
+                }
+                if (zFar == 0.0f) continue; // nothing valid in the block
+                const int step = std::clamp(static_cast<int>(reach / zFar), 1, block);
+                if (step == block) {
+                    // One ray through the block's centre; a second where its depths span more than
+                    // the band (an occluding edge), so both surfaces are covered.
+                    const float uc = 0.5f * float(u0 + u1 - 1), vc = 0.5f * float(v0 + v1 - 1);
+                    sample(uc, vc, zFar);
+                    if (zFar - zNear > trunc) sample(uc, vc, zNear);
+                } else {
                     for (int v = v0; v < v1; v += step)
-                        for (int u = u0; u < u1; u += step) sample(u, v);
+                        for (int u = u0; u < u1; u += step) {
+                            const float z = depth.ptr<float>(v)[u];
+                            if (z >= minDepth && z <= maxDepth) sample(float(u), float(v), z);
+                        }
+                }
             }
         }
     });
-    // Merge into an open-addressing table keyed by leaf (sorting the ~40k keys of a 640x480 frame
-    // was most of the serial time); the leaf order does not matter, integrate() sorts by image tile.
-    size_t total = 0;
-    for (const auto& keys : local) total += keys.size();
-    size_t capacity = 64;
-    while (capacity < 2 * total) capacity *= 2; // at most half full
-    std::vector<uint64_t> table(capacity, ~uint64_t(0)); // leaf keys (60 bits), ~0 = empty
-    std::vector<uint8_t> bricks(capacity, 0);
-    size_t count = 0;
-    for (const auto& keys : local)
-        for (const uint64_t key : keys) {
-            const uint64_t leaf = key >> 3;
-            const uint64_t h = leaf * 0x9E3779B97F4A7C15ull;
-            for (size_t i = (h >> 20) & (capacity - 1);; i = (i + 1) & (capacity - 1)) {
-                if (table[i] == ~uint64_t(0)) {
-                    table[i] = leaf;
-                    ++count;
-                }
-                if (table[i] != leaf) continue;
-                bricks[i] = static_cast<uint8_t>(bricks[i] | (1u << (key & 7)));
-                break;
-            }
-        }
+    // The leaf order does not matter: integrate() sorts by image tile.
+    auto mask = local.begin();
+    if (mask == local.end()) return {};
+    for (auto other = std::next(mask); other != local.end(); ++other) mask->merge(*other);
     std::vector<BandLeaf> leaves;
-    leaves.reserve(count);
-    for (size_t i = 0; i < capacity; ++i)
-        if (table[i] != ~uint64_t(0)) leaves.push_back({leafOfKey(table[i] << 3), bricks[i]});
+    mask->forEachLeaf([&](const openvdb::Coord& origin, uint8_t bricks) { leaves.push_back({origin, bricks}); });
     return leaves;
 }
 
@@ -266,19 +304,24 @@ size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* de
 /// read neighbouring depth and colour pixels (the images do not fit in L2).
 void sortByImageTile(std::vector<LeafSet>& leaves, const Projection& cam, float voxelSize)
 {
-    std::vector<std::pair<uint32_t, LeafSet>> keyed(leaves.size());
+    // Keys (tile << 32 | position) are unique, so a plain sort is deterministic.
+    std::vector<uint64_t> keys(leaves.size());
     const float half = 0.5f * kLeafDim * voxelSize;
-    for (size_t i = 0; i < leaves.size(); ++i) {
-        const openvdb::Coord o = leaves[i].sdf->origin();
-        const Eigen::Vector3f c = cam.rotation * Eigen::Vector3f(o.x() * voxelSize + half, o.y() * voxelSize + half,
-                                                                 o.z() * voxelSize + half) + cam.translation;
-        const float z = std::max(c.z(), 1e-3f);
-        const int u = std::clamp(static_cast<int>((cam.fx * c.x() / z + cam.cx) / 32.0f), 0, 255);
-        const int v = std::clamp(static_cast<int>((cam.fy * c.y() / z + cam.cy) / 32.0f), 0, 255);
-        keyed[i] = {static_cast<uint32_t>((v << 8) | u), leaves[i]};
-    }
-    std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (size_t i = 0; i < leaves.size(); ++i) leaves[i] = keyed[i].second;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 512), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+            const openvdb::Coord o = leaves[i].sdf->origin();
+            const Eigen::Vector3f c = cam.rotation * Eigen::Vector3f(o.x() * voxelSize + half, o.y() * voxelSize + half,
+                                                                     o.z() * voxelSize + half) + cam.translation;
+            const float z = std::max(c.z(), 1e-3f);
+            const int u = std::clamp(static_cast<int>((cam.fx * c.x() / z + cam.cx) / 32.0f), 0, 255);
+            const int v = std::clamp(static_cast<int>((cam.fy * c.y() / z + cam.cy) / 32.0f), 0, 255);
+            keys[i] = static_cast<uint64_t>((v << 8) | u) << 32 | i;
+        }
+    });
+    std::sort(keys.begin(), keys.end());
+    std::vector<LeafSet> sorted(leaves.size());
+    for (size_t i = 0; i < keys.size(); ++i) sorted[i] = leaves[keys[i] & 0xFFFFFFFFu];
+    leaves.swap(sorted);
 }
 
 } // namespace internal
