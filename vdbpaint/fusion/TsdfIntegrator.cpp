@@ -172,7 +172,8 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
             }
         }
     });
-    // The leaf order does not matter: integrate() sorts by image tile.
+    // Leaves stay in the order of their 8^3-leaf blocks: consecutive leaves are neighbours in
+    // space, which integrates faster than leaves sorted by the image tile they project to.
     auto mask = local.begin();
     if (mask == local.end()) return {};
     for (auto other = std::next(mask); other != local.end(); ++other) mask->merge(*other);
@@ -300,30 +301,6 @@ size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* de
     return touched.countOn(); // a voxel is updated at most once a frame
 }
 
-/// Orders leaves by where their centres project, in 32-pixel tiles, so that consecutive leaves
-/// read neighbouring depth and colour pixels (the images do not fit in L2).
-void sortByImageTile(std::vector<LeafSet>& leaves, const Projection& cam, float voxelSize)
-{
-    // Keys (tile << 32 | position) are unique, so a plain sort is deterministic.
-    std::vector<uint64_t> keys(leaves.size());
-    const float half = 0.5f * kLeafDim * voxelSize;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 512), [&](const tbb::blocked_range<size_t>& range) {
-        for (size_t i = range.begin(); i < range.end(); ++i) {
-            const openvdb::Coord o = leaves[i].sdf->origin();
-            const Eigen::Vector3f c = cam.rotation * Eigen::Vector3f(o.x() * voxelSize + half, o.y() * voxelSize + half,
-                                                                     o.z() * voxelSize + half) + cam.translation;
-            const float z = std::max(c.z(), 1e-3f);
-            const int u = std::clamp(static_cast<int>((cam.fx * c.x() / z + cam.cx) / 32.0f), 0, 255);
-            const int v = std::clamp(static_cast<int>((cam.fy * c.y() / z + cam.cy) / 32.0f), 0, 255);
-            keys[i] = static_cast<uint64_t>((v << 8) | u) << 32 | i;
-        }
-    });
-    std::sort(keys.begin(), keys.end());
-    std::vector<LeafSet> sorted(leaves.size());
-    for (size_t i = 0; i < keys.size(); ++i) sorted[i] = leaves[keys[i] & 0xFFFFFFFFu];
-    leaves.swap(sorted);
-}
-
 } // namespace internal
 
 TsdfIntegrator::TsdfIntegrator(Scene& scene, const FusionParams& params) : mScene(scene), mParams(params)
@@ -395,7 +372,6 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     cam.cy = static_cast<float>(frame.intrinsics.cy);
     cam.width = depth.cols;
     cam.height = depth.rows;
-    sortByImageTile(leaves, cam, static_cast<float>(voxel));
     const bool useColor = mParams.integrateColor && !color.empty();
     const float* depthData = depth.ptr<float>();
     const uint8_t* colorData = useColor ? color.ptr<uint8_t>() : nullptr;

@@ -9,19 +9,22 @@
 /// @endcode
 ///
 /// Each frame runs in two TBB-parallel passes:
-/// 1. Allocation: depth pixels (one per @c pixelStride block, more where the block's footprint
-///    exceeds a brick) are back-projected at depths from d - truncation to d + truncation, half a
-///    brick apart, along their rays; the 8^3 leaves those points fall in, and which of each leaf's
-///    eight 4^3 bricks, are merged in a hash table, looked up in the sdf, weight and colour trees
-///    in parallel, and the missing ones allocated (sparse: only leaves in the truncation band exist).
-/// 2. Integration: one task per group of leaves, ordered by where they project; the touched
-///    bricks' voxels are projected into the depth image (four at a time, with incremental camera
-///    coordinates) and updated with the Curless & Levoy running weighted average
+/// 1. Allocation: each @c pixelStride block of depth pixels casts one ray through its centre at
+///    its farthest valid depth (and one at its nearest where they differ by more than the
+///    truncation: an occluding edge), sampled half a brick apart from d - truncation to
+///    d + truncation; where the block's footprint exceeds a brick (far away, low resolution) its
+///    pixels cast rays more densely. The 4^3 bricks those samples fall in are marked in dense
+///    blocks of 8^3 leaves, looked up in the sdf, weight and colour trees in parallel, and the
+///    missing leaves allocated (sparse: only leaves in the truncation band exist).
+/// 2. Integration: one task per run of leaves, in the order of their blocks (neighbours in space,
+///    which keeps the leaf buffers and image rows they share in cache); the marked bricks' voxels
+///    are projected into the depth image a brick column (4 voxels, one SIMD register) at a time,
+///    with incremental camera coordinates, and updated without branches on which of them pass,
+///    with the Curless & Levoy running weighted average
 ///    D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight), where the observation weight w is 1
 ///    in front of the measured surface and ramps linearly down to 0.05 one truncation behind it
 ///    (Curless & Levoy's ramp: behind the surface a depth sample says little). On 7-Scenes the
-///    ramp lowers the median distance error by about 10%. The pass stalls on loads of the leaf
-///    buffers (20 bytes a voxel) and of the depth image, so the next leaf's bricks are prefetched.
+///    ramp lowers the median distance error by about 10%.
 /// The signed distance is projective: measured depth minus the voxel's depth along the optical
 /// axis. Only voxels within one truncation of the measured surface are updated (farther behind
 /// they are occluded; farther in front is free space, updated to +truncation only with
