@@ -160,8 +160,12 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
                     // One ray through the block's centre; a second where its depths span more than
                     // the band (an occluding edge), so both surfaces are covered.
                     const float uc = 0.5f * float(u0 + u1 - 1), vc = 0.5f * float(v0 + v1 - 1);
-                    sample(uc, vc, zFar);
-                    if (zFar - zNear > trunc) sample(uc, vc, zNear);
+                    if (zFar - zNear > trunc) {
+                        sample(uc, vc, zFar);
+                        sample(uc, vc, zNear);
+                    } else {
+                        sample(uc, vc, 0.5f * (zNear + zFar));
+                    }
                 } else {
                     for (int v = v0; v < v1; v += step)
                         for (int u = u0; u < u1; u += step) {
