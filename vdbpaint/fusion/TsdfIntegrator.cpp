@@ -217,7 +217,7 @@ inline unsigned laneBits(ColumnMask m) { return unsigned(m[0] & 1) | unsigned(m[
 /// Updates the voxels of a leaf's touched bricks from the frame. Returns how many were updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
 template <bool kColor>
-size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* depthData,
+__attribute__((always_inline)) inline size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* depthData,
                      const uint8_t* colorData, float minDepth, float maxDepth, float maxWeight, float voxelSize,
                      float truncation, float farthestFront)
 {
@@ -305,6 +305,29 @@ size_t integrateLeaf(const LeafSet& leaf, const Projection& cam, const float* de
     return touched.countOn(); // a voxel is updated at most once a frame
 }
 
+// The update loop is built twice where GCC targets x86-64: for AVX2 + FMA (x86-64-v3) and for the
+// baseline; the loader picks what the CPU runs.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define VDBPAINT_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define VDBPAINT_CPU_CLONES
+#endif
+
+VDBPAINT_CPU_CLONES size_t integrateLeafWithColor(const LeafSet& leaf, const Projection& cam, const float* depthData,
+                                                  const uint8_t* colorData, float minDepth, float maxDepth,
+                                                  float maxWeight, float voxelSize, float truncation, float farthestFront)
+{
+    return integrateLeaf<true>(leaf, cam, depthData, colorData, minDepth, maxDepth, maxWeight, voxelSize, truncation,
+                               farthestFront);
+}
+VDBPAINT_CPU_CLONES size_t integrateLeafDepthOnly(const LeafSet& leaf, const Projection& cam, const float* depthData,
+                                                  float minDepth, float maxDepth, float maxWeight, float voxelSize,
+                                                  float truncation, float farthestFront)
+{
+    return integrateLeaf<false>(leaf, cam, depthData, nullptr, minDepth, maxDepth, maxWeight, voxelSize, truncation,
+                                farthestFront);
+}
+
 } // namespace internal
 
 TsdfIntegrator::TsdfIntegrator(Scene& scene, const FusionParams& params) : mScene(scene), mParams(params)
@@ -385,9 +408,9 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
         tbb::blocked_range<size_t>(0, leaves.size(), 16), size_t(0),
         [&](const tbb::blocked_range<size_t>& range, size_t count) {
             for (size_t i = range.begin(); i < range.end(); ++i) {
-                count += useColor ? integrateLeaf<true>(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
+                count += useColor ? integrateLeafWithColor(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
                                                          mParams.maxWeight, float(voxel), float(trunc), farthestFront)
-                                  : integrateLeaf<false>(leaves[i], cam, depthData, nullptr, minDepth, maxDepth,
+                                  : integrateLeafDepthOnly(leaves[i], cam, depthData, minDepth, maxDepth,
                                                           mParams.maxWeight, float(voxel), float(trunc), farthestFront);
             }
             return count;
