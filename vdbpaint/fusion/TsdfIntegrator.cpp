@@ -10,8 +10,6 @@
 
 #include <algorithm>
 #include <array>
-#include <deque>
-#include <unordered_map>
 #include <bitset>
 #include <cmath>
 #include <cstring>
@@ -35,61 +33,6 @@ inline int floorToInt(float v)
     const int i = static_cast<int>(v); // toward zero
     return i - (static_cast<float>(i) > v);
 }
-
-/// The bricks the band passes through, as one byte per leaf (bit 4 bx + 2 by + bz for brick
-/// (bx, by, bz)), in dense blocks of 8^3 leaves found through a hash map: consecutive samples
-/// mostly fall in the same block, so a sample costs a byte OR and no hashing (a hash table of
-/// leaves cost three times as much).
-class BandBrickMask {
-public:
-    static constexpr int kLog2 = 3, kDim = 1 << kLog2; ///< leaves per block along an axis
-    using Block = std::array<uint8_t, kDim * kDim * kDim>;
-
-    /// Marks the brick holding voxel @a ijk.
-    void mark(const openvdb::Coord& ijk)
-    {
-        const openvdb::Coord leaf(ijk.x() >> 3, ijk.y() >> 3, ijk.z() >> 3);
-        const openvdb::Coord block(leaf.x() >> kLog2, leaf.y() >> kLog2, leaf.z() >> kLog2);
-        if (block != mCurrentOrigin || !mCurrent) {
-            mCurrent = &blockAt(block);
-            mCurrentOrigin = block;
-        }
-        const int local = ((leaf.x() & (kDim - 1)) << (2 * kLog2)) | ((leaf.y() & (kDim - 1)) << kLog2) | (leaf.z() & (kDim - 1));
-        (*mCurrent)[local] |= static_cast<uint8_t>(1u << (((ijk.x() >> 2) & 1) << 2 | ((ijk.y() >> 2) & 1) << 1 | ((ijk.z() >> 2) & 1)));
-    }
-    void merge(const BandBrickMask& other)
-    {
-        for (const auto& [origin, index] : other.mIndex) {
-            Block& mine = blockAt(origin);
-            const Block& theirs = other.mBlocks[index];
-            for (size_t i = 0; i < mine.size(); ++i) mine[i] = static_cast<uint8_t>(mine[i] | theirs[i]);
-        }
-    }
-    /// Calls visit(leaf origin, brick bits) for every leaf with a marked brick.
-    template <typename Visit> void forEachLeaf(Visit&& visit) const
-    {
-        for (const auto& [origin, index] : mIndex) {
-            const Block& b = mBlocks[index];
-            for (int i = 0; i < int(b.size()); ++i)
-                if (b[size_t(i)])
-                    visit(openvdb::Coord(((origin.x() << kLog2) | (i >> (2 * kLog2))) << 3,
-                                         ((origin.y() << kLog2) | ((i >> kLog2) & (kDim - 1))) << 3,
-                                         ((origin.z() << kLog2) | (i & (kDim - 1))) << 3), b[size_t(i)]);
-        }
-    }
-
-private:
-    Block& blockAt(const openvdb::Coord& origin)
-    {
-        const auto [it, added] = mIndex.emplace(origin, mBlocks.size());
-        if (added) mBlocks.emplace_back().fill(0);
-        return mBlocks[it->second];
-    }
-    std::unordered_map<openvdb::Coord, size_t> mIndex; ///< block (leaf coordinates >> kLog2) -> mBlocks
-    std::deque<Block> mBlocks;                          ///< deque: references stay valid as it grows
-    Block* mCurrent = nullptr;
-    openvdb::Coord mCurrentOrigin;
-};
 
 /// A leaf the band passes through, and which of its 8 bricks (bit = 4 bx + 2 by + bz) it touches.
 struct BandLeaf {
@@ -127,9 +70,12 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
     const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy), cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
     const int blockRows = (depth.rows + block - 1) / block;
 
-    tbb::enumerable_thread_specific<BandBrickMask> local;
+    // The band's bricks as the active voxels of a mask tree at brick resolution (one voxel per
+    // 4^3 voxels), one tree per thread: consecutive samples mostly fall in the accessor's cached
+    // leaf, so a sample is a bit set.
+    tbb::enumerable_thread_specific<openvdb::MaskTree> local;
     tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 4), [&](const tbb::blocked_range<int>& range) {
-        BandBrickMask& mask = local.local();
+        openvdb::tree::ValueAccessor<openvdb::MaskTree> mask(local.local());
         // Marks the bricks along the ray through pixel (u, v) from z - truncation to z + truncation.
         const auto sample = [&](float u, float v, float z) {
             // Points along the ray, in index space: start + s * step (incremental, in float: the
@@ -138,7 +84,7 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
             Eigen::Vector3f w = ray * (z - trunc) + t;
             const Eigen::Vector3f step = ray * spacing;
             for (int s = 0; s < alongRay; ++s, w += step)
-                mask.mark(openvdb::Coord(floorToInt(w.x()), floorToInt(w.y()), floorToInt(w.z())));
+                mask.setValueOn(openvdb::Coord(floorToInt(w.x()) >> 2, floorToInt(w.y()) >> 2, floorToInt(w.z()) >> 2));
         };
         for (int by = range.begin(); by < range.end(); ++by) {
             const int v0 = by * block, v1 = std::min(depth.rows, v0 + block);
@@ -176,13 +122,26 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
             }
         }
     });
-    // Leaves stay in the order of their 8^3-leaf blocks: consecutive leaves are neighbours in
-    // space, which integrates faster than leaves sorted by the image tile they project to.
+    // Leaves come in the mask tree's order: consecutive leaves are neighbours in space, which
+    // integrates faster than leaves sorted by the image tile they project to.
     auto mask = local.begin();
     if (mask == local.end()) return {};
-    for (auto other = std::next(mask); other != local.end(); ++other) mask->merge(*other);
+    for (auto other = std::next(mask); other != local.end(); ++other) mask->topologyUnion(*other);
+    // A mask leaf (8^3 bricks) holds 4^3 whole grid leaves of 2^3 bricks each.
     std::vector<BandLeaf> leaves;
-    mask->forEachLeaf([&](const openvdb::Coord& origin, uint8_t bricks) { leaves.push_back({origin, bricks}); });
+    for (auto leaf = mask->cbeginLeaf(); leaf; ++leaf) {
+        std::array<uint8_t, 64> bricks{};
+        for (auto it = leaf->cbeginValueOn(); it; ++it) {
+            const openvdb::Coord b = it.getCoord() - leaf->origin();
+            bricks[size_t(((b.x() >> 1) << 4) | ((b.y() >> 1) << 2) | (b.z() >> 1))] |=
+                static_cast<uint8_t>(1u << ((b.x() & 1) << 2 | (b.y() & 1) << 1 | (b.z() & 1)));
+        }
+        for (int i = 0; i < 64; ++i)
+            if (bricks[size_t(i)])
+                leaves.push_back({openvdb::Coord((leaf->origin().x() + (i >> 4) * 2) * kBrickDim,
+                                                 (leaf->origin().y() + ((i >> 2) & 3) * 2) * kBrickDim,
+                                                 (leaf->origin().z() + (i & 3) * 2) * kBrickDim), bricks[size_t(i)]});
+    }
     return leaves;
 }
 

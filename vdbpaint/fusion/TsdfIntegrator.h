@@ -10,13 +10,14 @@
 ///
 /// Each frame runs in two TBB-parallel passes:
 /// 1. Allocation: each @c pixelStride block of depth pixels casts one ray through its centre at
-///    its farthest valid depth (and one at its nearest where they differ by more than the
-///    truncation: an occluding edge), sampled half a brick apart from d - truncation to
+///    the middle of its valid depths (two, at its nearest and farthest, where they differ by more
+///    than the truncation: an occluding edge), sampled half a brick apart from d - truncation to
 ///    d + truncation; where the block's footprint exceeds a brick (far away, low resolution) its
-///    pixels cast rays more densely. The 4^3 bricks those samples fall in are marked in dense
-///    blocks of 8^3 leaves, looked up in the sdf, weight and colour trees in parallel, and the
-///    missing leaves allocated (sparse: only leaves in the truncation band exist).
-/// 2. Integration: one task per run of leaves, in the order of their blocks (neighbours in space,
+///    pixels cast rays more densely. The 4^3 bricks those samples fall in are the active voxels of
+///    a per-thread MaskTree at brick resolution (a sample sets a bit in the accessor's cached
+///    leaf), whose union gives the band's leaves; they are looked up in the sdf, weight and colour
+///    trees in parallel, and the missing ones allocated (sparse: only leaves in the band exist).
+/// 2. Integration: one task per run of leaves, in the mask tree's order (neighbours in space,
 ///    which keeps the leaf buffers and image rows they share in cache); the marked bricks' voxels
 ///    are projected into the depth image a brick column (4 voxels, one SIMD register) at a time,
 ///    with incremental camera coordinates, and updated without branches on which of them pass,
