@@ -26,8 +26,8 @@ constexpr int kLeafDim = static_cast<int>(LeafT::DIM);
 
 constexpr int kBrickDim = kLeafDim / 2; ///< a leaf is 2x2x2 bricks of 4^3 voxels
 
-/// floor() as an int without SSE4.1's roundss (std::floor's emulation was a fifth of the band
-/// sampling). @a v must be within int range.
+/// floor() as an int: without SSE4.1's roundss, std::floor compiles to a long emulation, and the
+/// band sampling calls it three times a sample. @a v must be within int range.
 inline int floorToInt(float v)
 {
     const int i = static_cast<int>(v); // toward zero
@@ -78,8 +78,8 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
         openvdb::tree::ValueAccessor<openvdb::MaskTree> mask(local.local());
         // Marks the bricks along the ray through pixel (u, v) from z - truncation to z + truncation.
         const auto sample = [&](float u, float v, float z) {
-            // Points along the ray, in index space: start + s * step (incremental, in float: the
-            // grid coordinates stay below 2^20, far inside float's exact integers).
+            // Points along the ray, in index space: start + s * step (incremental, in float: exact
+            // enough for index coordinates far below 2^24).
             const Eigen::Vector3f ray = r * Eigen::Vector3f((u - cx) / fx, (v - cy) / fy, 1.0f) * inv;
             Eigen::Vector3f w = ray * (z - trunc) + t;
             const Eigen::Vector3f step = ray * spacing;
