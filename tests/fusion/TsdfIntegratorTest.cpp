@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Interpolation.h>
+#include <tbb/global_control.h>
 
 using namespace vdbpaint;
 using namespace vdbpaint::test;
@@ -119,6 +120,36 @@ TEST(TsdfIntegrator, DeterministicAcrossRuns)
     ASSERT_EQ(a.activeVoxelCount(), b.activeVoxelCount());
     auto acc = b.sdf->getConstAccessor();
     for (auto it = a.sdf->cbeginValueOn(); it; ++it) ASSERT_EQ(*it, acc.getValue(it.getCoord()));
+}
+
+TEST(TsdfIntegrator, IdenticalForAnyThreadCount)
+{
+    // Leaves are integrated by different tasks depending on the thread count; each voxel must
+    // still see the same arithmetic.
+    const auto fuse = [](int threads) {
+        const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+        const Eigen::Vector3d centre(0.0, 0.0, 1.0);
+        Scene scene(0.006, 0.024);
+        TsdfIntegrator integrator(scene, FusionParams{});
+        for (int i = 0; i < 4; ++i) {
+            const Eigen::Vector3d eye = centre + Eigen::Vector3d(0.8 * std::cos(i), 0.8 * std::sin(i), -0.6);
+            integrator.integrate(renderFrame(testCamera(), lookAt(eye, centre), sphereHit(centre, 0.3), {40, 160, 220}));
+        }
+        return scene;
+    };
+    const Scene one = fuse(1), several = fuse(4);
+    ASSERT_GT(one.sdf->tree().leafCount(), 500u); // enough leaves to be split between tasks
+    ASSERT_EQ(one.activeVoxelCount(), several.activeVoxelCount());
+    auto sdf = several.sdf->getConstAccessor();
+    auto weight = several.weight->getConstAccessor();
+    auto color = several.color->getConstAccessor();
+    for (auto it = one.sdf->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord& ijk = it.getCoord();
+        ASSERT_TRUE(sdf.isValueOn(ijk));
+        ASSERT_EQ(*it, sdf.getValue(ijk));
+        ASSERT_EQ(one.weight->tree().getValue(ijk), weight.getValue(ijk));
+        ASSERT_EQ(one.color->tree().getValue(ijk), color.getValue(ijk));
+    }
 }
 
 TEST(TsdfIntegrator, CarvingAlsoUpdatesFreeSpaceInBandLeaves)
