@@ -199,9 +199,8 @@ __attribute__((always_inline)) inline size_t integrateLeaf(const LeafSet& leaf, 
     const float invTruncation = 1.0f / truncation;
     LeafT::NodeMaskType touched;
 
-    // Each brick column of 4 voxels runs branch-free through projection, depth gather and the band
-    // test (the band test's outcome is data-dependent: branching on it mispredicts); only the
-    // voxels that pass are then updated.
+    // Each brick column of 4 voxels runs branch-free through projection, depth gather, band test
+    // and update (which voxels pass is data-dependent: branching on it mispredicts).
     const float lastU = float(cam.width - 1), lastV = float(cam.height - 1);
     for (int brick = 0; brick < 8; ++brick) {
       if (!(leaf.bricks & (1u << brick))) continue;
@@ -225,8 +224,7 @@ __attribute__((always_inline)) inline size_t integrateLeaf(const LeafSet& leaf, 
             const unsigned valid = laneBits(on);
             if (!valid) continue;
             touched.getWord<uint8_t>(offset0 >> 3) |= static_cast<uint8_t>(valid << bz);
-            // The column is updated as one vector (which lanes pass is data-dependent: a loop over
-            // them mispredicts); a lane that fails keeps its values exactly: keep 1, add 0.
+            // A lane that fails keeps its values exactly: keep 1, add 0.
             // Curless & Levoy: full weight in front of the measured surface, ramping down behind
             // it, where the measurement says least about the voxel.
             const Column ramp = columnMin(Column{} + 1.0f, columnMax(Column{} + kMinBehindWeight, 1.0f + sd * invTruncation));
@@ -272,19 +270,15 @@ __attribute__((always_inline)) inline size_t integrateLeaf(const LeafSet& leaf, 
 #define VDBPAINT_CPU_CLONES
 #endif
 
-VDBPAINT_CPU_CLONES size_t integrateLeafWithColor(const LeafSet& leaf, const Projection& cam, const float* depthData,
+/// One leaf, with colour unless @a colorData is null.
+VDBPAINT_CPU_CLONES size_t integrateLeafOnThisCpu(const LeafSet& leaf, const Projection& cam, const float* depthData,
                                                   const uint8_t* colorData, float minDepth, float maxDepth,
                                                   float maxWeight, float voxelSize, float truncation, float farthestFront)
 {
-    return integrateLeaf<true>(leaf, cam, depthData, colorData, minDepth, maxDepth, maxWeight, voxelSize, truncation,
-                               farthestFront);
-}
-VDBPAINT_CPU_CLONES size_t integrateLeafDepthOnly(const LeafSet& leaf, const Projection& cam, const float* depthData,
-                                                  float minDepth, float maxDepth, float maxWeight, float voxelSize,
-                                                  float truncation, float farthestFront)
-{
-    return integrateLeaf<false>(leaf, cam, depthData, nullptr, minDepth, maxDepth, maxWeight, voxelSize, truncation,
-                                farthestFront);
+    return colorData ? integrateLeaf<true>(leaf, cam, depthData, colorData, minDepth, maxDepth, maxWeight, voxelSize,
+                                           truncation, farthestFront)
+                     : integrateLeaf<false>(leaf, cam, depthData, nullptr, minDepth, maxDepth, maxWeight, voxelSize,
+                                            truncation, farthestFront);
 }
 
 } // namespace internal
@@ -358,20 +352,16 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     cam.cy = static_cast<float>(frame.intrinsics.cy);
     cam.width = depth.cols;
     cam.height = depth.rows;
-    const bool useColor = mParams.integrateColor && !color.empty();
     const float* depthData = depth.ptr<float>();
-    const uint8_t* colorData = useColor ? color.ptr<uint8_t>() : nullptr;
+    const uint8_t* colorData = mParams.integrateColor && !color.empty() ? color.ptr<uint8_t>() : nullptr;
     const float minDepth = static_cast<float>(mParams.minDepth), maxDepth = static_cast<float>(mParams.maxDepth);
     const float farthestFront = mParams.carveFreeSpace ? std::numeric_limits<float>::max() : static_cast<float>(trunc);
     stats.voxelsUpdated = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, leaves.size(), 16), size_t(0),
         [&](const tbb::blocked_range<size_t>& range, size_t count) {
-            for (size_t i = range.begin(); i < range.end(); ++i) {
-                count += useColor ? integrateLeafWithColor(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
-                                                         mParams.maxWeight, float(voxel), float(trunc), farthestFront)
-                                  : integrateLeafDepthOnly(leaves[i], cam, depthData, minDepth, maxDepth,
-                                                          mParams.maxWeight, float(voxel), float(trunc), farthestFront);
-            }
+            for (size_t i = range.begin(); i < range.end(); ++i)
+                count += integrateLeafOnThisCpu(leaves[i], cam, depthData, colorData, minDepth, maxDepth,
+                                                mParams.maxWeight, float(voxel), float(trunc), farthestFront);
             return count;
         },
         std::plus<size_t>());
