@@ -40,10 +40,9 @@
 /// 24 / 36 / 40 / 48 offsets; a pseudo-random sample of 24 agreed on 93.4 %, of 96 on 98.6 %.
 /// (A regular lattice of every s-th voxel was tried first: it splits the band into s^3
 /// sub-grids that never exchange labels.) lambda_ij depends on positions, colours and normals
-/// only, so refresh() computes it
-/// once per voxel and stencil offset and caches it in 8 bits (1 + round(254 lambda / lambda_max);
-/// 0 = no band neighbour there): an iteration then reads one byte per neighbour instead of its
-/// colour and normal and two kernel evaluations. The cache costs one byte per stencil offset per
+/// only, so refresh() computes it once per voxel and stencil offset and caches it in 8 bits
+/// (1 + round(254 lambda / lambda_max); 0 = no band neighbour there): an iteration then reads one
+/// byte per neighbour instead of its colour and normal and two kernel evaluations. The cache costs one byte per stencil offset per
 /// band voxel (40 B fast, 122 B reference at the defaults), solver memory only, never saved.
 ///
 /// Dynamics (section 5.2). Q lives in scene.labelQ (ClassDistribution packing) and persists
