@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <future>
 #include <sstream>
 
 namespace vdbpaint {
@@ -64,16 +63,14 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
     if (frames.empty())
         throw InputError(fmt::format("--frames selects no frames (the sequence has {})", sequence.size()));
     SequenceFusionReport report;
-    // Read-ahead: frame n+1 is decoded while frame n is integrated. The future holds either the
-    // frame or the FrameError, which is handled in order.
-    const auto readAsync = [&](size_t n) { return std::async(std::launch::async, [&sequence, &frames, n] { return sequence.read(frames[n]); }); };
-    std::future<RgbdFrame> next = readAsync(0);
+    // Each frame is read (its images decoded side by side), then integrated, with nothing else
+    // running: as ../shared/tools/o3d_fuse.py times Open3D. A reader thread decoding the next
+    // frame meanwhile made the whole run about 8 % shorter on 2 cores, but took a core from the
+    // integration, whose median then measured the contention (15-17 ms instead of 11-13).
     for (size_t n = 0; n < frames.size(); ++n) {
-        std::future<RgbdFrame> current = std::move(next);
-        if (n + 1 < frames.size()) next = readAsync(n + 1);
         double ms = -1.0;
         try {
-            RgbdFrame frame = current.get();
+            const RgbdFrame frame = sequence.read(frames[n]);
             const auto t0 = std::chrono::steady_clock::now();
             const IntegrationStats stats = integrator.integrate(frame);
             ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -82,10 +79,7 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
             report.integrationMs.push_back(ms);
             ++report.fused;
         } catch (const FrameError& e) {
-            if (strict) {
-                if (next.valid()) next.wait();
-                throw FrameError(fmt::format("{} (--strict: stopping, nothing written)", e.what()));
-            }
+            if (strict) throw FrameError(fmt::format("{} (--strict: stopping, nothing written)", e.what()));
             spdlog::warn("skipping frame: {}", e.what());
             report.skipped.push_back(e.what());
         }

@@ -1,6 +1,6 @@
 #pragma once
 /// @file SequenceFusion.h
-/// @brief Fusing a whole sequence: frame selection, read-ahead, damaged-frame policy, timings.
+/// @brief Fusing a whole sequence: frame selection, damaged-frame policy, timings.
 ///
 /// The next frame is read (decoded) on a second thread while the current one is integrated.
 /// A damaged frame (FrameError) is skipped and reported, or, when @c strict, rethrown.

@@ -5,10 +5,12 @@
 #include "vdbpaint/io/internal/Readers.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <exception>
 #include <system_error>
 
 namespace vdbpaint {
@@ -57,9 +59,20 @@ RgbdFrame loadFrame(const fs::path& depthFile, const fs::path& colorFile, double
 {
     RgbdFrame frame;
     frame.name = depthFile.string();
-    frame.depth = readDepthImage(depthFile, pngScale);
+    // The two decodes are independent and each single-threaded: side by side they take the
+    // time of the slower one (the 16-bit PNG). A damaged depth image is reported before a
+    // damaged colour image, whichever fails first.
+    std::exception_ptr colorError;
+    tbb::parallel_invoke([&] { frame.depth = readDepthImage(depthFile, pngScale); },
+                         [&] {
+                             try {
+                                 if (!colorFile.empty()) frame.color = readColorImage(colorFile);
+                             } catch (...) {
+                                 colorError = std::current_exception();
+                             }
+                         });
+    if (colorError) std::rethrow_exception(colorError);
     if (!colorFile.empty()) {
-        frame.color = readColorImage(colorFile);
         if (frame.color.size() != frame.depth.size())
             throw FrameError(fmt::format("{}: wrong size {}x{}, depth is {}x{}", colorFile.string(), frame.color.cols,
                                          frame.color.rows, frame.depth.cols, frame.depth.rows));
