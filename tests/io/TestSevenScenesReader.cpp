@@ -182,3 +182,22 @@ TEST(SevenScenesReader, TruncatedDepthIsFrameErrorOnlyForThatFrame)
     const std::string msg = messageOf<FrameError>([&] { seq->read(1); });
     EXPECT_EQ(msg.rfind((tmp.path / "frame-000003.depth.png").string() + ": ", 0), 0u) << msg;
 }
+
+TEST(SevenScenesReader, DamagedDepthIsReportedBeforeDamagedColour)
+{
+    // Depth and colour are decoded side by side; the error must not depend on which fails first.
+    VDBPAINT_REQUIRE_DATA("7scenes-redkitchen");
+    TempDir tmp;
+    copyRedKitchenFrame(tmp.path, 0);
+    fs::remove(tmp.path / "frame-000000.color.jpg");
+    copyPrefix(redKitchen() / "frame-000000.color.jpg", tmp.path / "frame-000000.color.jpg", 100);
+    const auto seq = openSequence(tmp.path);
+    const std::string colourOnly = messageOf<FrameError>([&] { seq->read(0); });
+    EXPECT_EQ(colourOnly.rfind((tmp.path / "frame-000000.color.jpg").string() + ": ", 0), 0u) << colourOnly;
+    fs::remove(tmp.path / "frame-000000.depth.png");
+    copyPrefix(redKitchen() / "frame-000000.depth.png", tmp.path / "frame-000000.depth.png", 4096);
+    for (int run = 0; run < 20; ++run) {
+        const std::string both = messageOf<FrameError>([&] { seq->read(0); });
+        ASSERT_EQ(both.rfind((tmp.path / "frame-000000.depth.png").string() + ": ", 0), 0u) << both;
+    }
+}
