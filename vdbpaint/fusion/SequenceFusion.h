@@ -2,7 +2,8 @@
 /// @file SequenceFusion.h
 /// @brief Fusing a whole sequence: frame selection, damaged-frame policy, timings.
 ///
-/// The next frame is read (decoded) on a second thread while the current one is integrated.
+/// Each frame is read (the reader decodes its depth and colour side by side), then integrated;
+/// integrationMs times the integration alone.
 /// A damaged frame (FrameError) is skipped and reported, or, when @c strict, rethrown.
 
 #include "vdbpaint/fusion/TsdfIntegrator.h"
