@@ -66,7 +66,7 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
     // Each frame is read (its images decoded side by side), then integrated, with nothing else
     // running: as ../shared/tools/o3d_fuse.py times Open3D. A reader thread decoding the next
     // frame meanwhile made the whole run about 8 % shorter on 2 cores, but took a core from the
-    // integration, whose median then measured the contention (15-17 ms instead of 11-13).
+    // integration, whose median then measured the contention (14-16 ms instead of 12-13).
     for (size_t n = 0; n < frames.size(); ++n) {
         double ms = -1.0;
         try {
