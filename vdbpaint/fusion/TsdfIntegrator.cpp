@@ -67,6 +67,7 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
     const int alongRay = static_cast<int>(std::ceil(2.0 * truncation / (0.5 * kBrickDim * voxelSize))) + 1;
     const float trunc = static_cast<float>(truncation), spacing = 2.0f * trunc / float(alongRay - 1);
     const float minDepth = static_cast<float>(p.minDepth), maxDepth = static_cast<float>(p.maxDepth);
+    const auto measured = [&](float z) { return z >= minDepth && z <= maxDepth; };
     const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy), cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
     const int blockRows = (depth.rows + block - 1) / block;
 
@@ -95,7 +96,7 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
                 for (int v = v0; v < v1; ++v) {
                     const float* row = depth.ptr<float>(v);
                     for (int u = u0; u < u1; ++u) {
-                        const bool valid = row[u] >= minDepth && row[u] <= maxDepth;
+                        const bool valid = measured(row[u]);
                         zFar = std::max(zFar, valid ? row[u] : 0.0f);
                         zNear = std::min(zNear, valid ? row[u] : maxDepth);
                     }
@@ -116,7 +117,7 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
                     for (int v = v0; v < v1; v += step)
                         for (int u = u0; u < u1; u += step) {
                             const float z = depth.ptr<float>(v)[u];
-                            if (z >= minDepth && z <= maxDepth) sample(float(u), float(v), z);
+                            if (measured(z)) sample(float(u), float(v), z);
                         }
                 }
             }

@@ -72,11 +72,9 @@ RgbdFrame loadFrame(const fs::path& depthFile, const fs::path& colorFile, double
                              }
                          });
     if (colorError) std::rethrow_exception(colorError);
-    if (!colorFile.empty()) {
-        if (frame.color.size() != frame.depth.size())
-            throw FrameError(fmt::format("{}: wrong size {}x{}, depth is {}x{}", colorFile.string(), frame.color.cols,
-                                         frame.color.rows, frame.depth.cols, frame.depth.rows));
-    }
+    if (!colorFile.empty() && frame.color.size() != frame.depth.size())
+        throw FrameError(fmt::format("{}: wrong size {}x{}, depth is {}x{}", colorFile.string(), frame.color.cols,
+                                     frame.color.rows, frame.depth.cols, frame.depth.rows));
     intrinsics.width = frame.depth.cols;
     intrinsics.height = frame.depth.rows;
     frame.intrinsics = intrinsics;

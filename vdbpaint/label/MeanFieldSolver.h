@@ -42,8 +42,9 @@
 /// sub-grids that never exchange labels.) lambda_ij depends on positions, colours and normals
 /// only, so refresh() computes it once per voxel and stencil offset and caches it in 8 bits
 /// (1 + round(254 lambda / lambda_max); 0 = no band neighbour there): an iteration then reads one
-/// byte per neighbour instead of its colour and normal and two kernel evaluations. The cache costs one byte per stencil offset per
-/// band voxel (40 B fast, 122 B reference at the defaults), solver memory only, never saved.
+/// byte per neighbour instead of its colour and normal and two kernel evaluations. The cache
+/// costs one byte per stencil offset per band voxel (40 B fast, 122 B reference at the defaults),
+/// solver memory only, never saved.
 ///
 /// Dynamics (section 5.2). Q lives in scene.labelQ (ClassDistribution packing) and persists
 /// between calls and sessions. A step is one sequential (Gauss-Seidel) sweep, as in classic
