@@ -35,7 +35,7 @@ void addFuseCommand(CLI::App& app)
     cmd->add_option("--trunc", args->trunc, "Truncation distance, metres (default: 4 voxels)");
     cmd->add_option("--min-depth", args->minDepth, "Ignore depth nearer than this, metres")->capture_default_str();
     cmd->add_option("--max-depth", args->maxDepth, "Ignore depth farther than this, metres")->capture_default_str();
-    cmd->add_option("--max-weight", args->maxWeight, "Cap of the accumulated weight per voxel")->capture_default_str();
+    cmd->add_option("--max-weight", args->maxWeight, "Cap of the accumulated weight per voxel (1-255)")->capture_default_str();
     cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)");
     cmd->add_flag("--strict", args->strict, "Stop at the first damaged frame (exit non-zero, write nothing)");
     cmd->add_flag("--no-color", args->noColor, "Do not fuse colour");
@@ -64,6 +64,7 @@ void addFuseCommand(CLI::App& app)
             bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped");
         });
         bar.finish();
+        spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", report.flushMs);
         if (report.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args->seq.dir));
         scene.save(args->output);
         const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);

@@ -906,6 +906,7 @@ void Viewer::stepSequence()
         RgbdFrame input = mSequence->read(index);
         mSession->pauseWorkers();
         mIntegrator->integrate(input);
+        mIntegrator->flush(); // the view and the painting read weights and colours
         mSession->resumeWorkers(true);
         updateBounds();
         mLastInput = std::move(input);

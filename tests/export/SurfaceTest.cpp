@@ -26,6 +26,7 @@ Scene fusedObliquePlane()
     const Eigen::Vector3d n = Eigen::Vector3d(std::sin(M_PI / 3), 0, -std::cos(M_PI / 3));
     for (int i = 0; i < 3; ++i)
         integrator.integrate(renderFrame(testCamera(), lookAt({0, 0.02 * i, 0}, {0, 0.02 * i, 1}, {0, -1, 0}), planeHit(n, -1.0 * std::cos(M_PI / 3))));
+    integrator.flush();
     return scene;
 }
 
@@ -81,6 +82,7 @@ TEST(Surface, PlyHasColourAndTheDeclaredCounts)
     Scene scene(0.01, 0.04);
     TsdfIntegrator integrator(scene, FusionParams{});
     integrator.integrate(renderFrame(testCamera(), lookAt({0, 0, 0}, {0, 0, 1}, {0, -1, 0}), planeHit({0, 0, 1}, 1.0), {10, 20, 30}));
+    integrator.flush();
     const TriangleMesh mesh = extractTriangleMesh(scene);
     const auto file = tmp.path / "m.ply";
     writePly(file, mesh);

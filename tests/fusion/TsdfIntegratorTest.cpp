@@ -21,6 +21,7 @@ Scene fusedPlane(int frames = 5, double voxel = 0.01)
         const Pose pose = lookAt({0.05 * i, 0.0, 0.0}, {0.05 * i, 0.0, 1.0}, {0, -1, 0});
         integrator.integrate(renderFrame(testCamera(), pose, planeHit({0, 0, 1}, 1.0)));
     }
+    integrator.flush();
     return scene;
 }
 
@@ -77,6 +78,7 @@ TEST(TsdfIntegrator, WeightIsCappedAndColourAveraged)
     TsdfIntegrator integrator(scene, params);
     const Pose pose = lookAt({0, 0, 0}, {0, 0, 1}, {0, -1, 0});
     for (int i = 0; i < 15; ++i) integrator.integrate(renderFrame(testCamera(), pose, planeHit({0, 0, 1}, 1.0), {255, 0, 0}));
+    integrator.flush();
     float maxWeight = 0;
     for (auto it = scene.weight->cbeginValueOn(); it; ++it) maxWeight = std::max(maxWeight, *it);
     EXPECT_FLOAT_EQ(maxWeight, 10.0f);
@@ -85,6 +87,66 @@ TEST(TsdfIntegrator, WeightIsCappedAndColourAveraged)
     EXPECT_NEAR(c[1], 0.0f, 1e-4);
     EXPECT_EQ(scene.color->activeVoxelCount(), scene.sdf->activeVoxelCount());
     EXPECT_EQ(scene.weight->activeVoxelCount(), scene.sdf->activeVoxelCount());
+}
+
+TEST(TsdfIntegrator, WeightsAndColoursReachTheSceneOnFlush)
+{
+    Scene scene(0.01, 0.04);
+    TsdfIntegrator integrator(scene, FusionParams{});
+    integrator.integrate(renderFrame(testCamera(), lookAt({0, 0, 0}, {0, 0, 1}, {0, -1, 0}), planeHit({0, 0, 1}, 1.0), {30, 60, 90}));
+    ASSERT_GT(scene.sdf->activeVoxelCount(), 1000u);
+    EXPECT_EQ(scene.weight->activeVoxelCount(), 0u); // held by the integrator until flushed
+    integrator.flush();
+    ASSERT_EQ(scene.weight->activeVoxelCount(), scene.sdf->activeVoxelCount());
+    ASSERT_EQ(scene.color->activeVoxelCount(), scene.sdf->activeVoxelCount());
+    auto color = scene.color->getConstAccessor();
+    for (auto it = scene.weight->cbeginValueOn(); it; ++it) {
+        ASSERT_GE(*it, 0.05f);
+        ASSERT_LE(*it, 1.0f);
+        const openvdb::Vec3f c = color.getValue(it.getCoord());
+        ASSERT_NEAR(c[0], 30 / 255.0f, 1e-4);
+        ASSERT_NEAR(c[1], 60 / 255.0f, 1e-4);
+        ASSERT_NEAR(c[2], 90 / 255.0f, 1e-4);
+    }
+}
+
+TEST(TsdfIntegrator, ANewIntegratorContinuesFromTheScene)
+{
+    // Fusing 3 + 3 frames with two integrators in turn gives what one integrator gives for all 6.
+    const auto frame = [](int i) {
+        const Pose pose = lookAt({0.03 * i, 0.0, 0.0}, {0.03 * i, 0.0, 1.0}, {0, -1, 0});
+        return renderFrame(testCamera(), pose, planeHit({0, 0, 1}, 1.0), {uint8_t(40 * i), 100, uint8_t(250 - 30 * i)});
+    };
+    Scene once(0.01, 0.04), twice(0.01, 0.04);
+    {
+        TsdfIntegrator integrator(once, FusionParams{});
+        for (int i = 0; i < 6; ++i) integrator.integrate(frame(i));
+    }
+    for (int part = 0; part < 2; ++part) {
+        TsdfIntegrator integrator(twice, FusionParams{});
+        for (int i = 3 * part; i < 3 * part + 3; ++i) integrator.integrate(frame(i));
+    }
+    ASSERT_GT(once.activeVoxelCount(), 1000u);
+    ASSERT_EQ(once.activeVoxelCount(), twice.activeVoxelCount());
+    auto sdf = twice.sdf->getConstAccessor();
+    auto weight = twice.weight->getConstAccessor();
+    auto color = twice.color->getConstAccessor();
+    for (auto it = once.sdf->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord& ijk = it.getCoord();
+        ASSERT_EQ(*it, sdf.getValue(ijk));
+        ASSERT_EQ(once.weight->tree().getValue(ijk), weight.getValue(ijk));
+        ASSERT_EQ(once.color->tree().getValue(ijk), color.getValue(ijk));
+    }
+}
+
+TEST(TsdfIntegrator, MaxWeightAboveTheRecordRangeIsRejected)
+{
+    Scene scene(0.01, 0.04);
+    FusionParams params;
+    params.maxWeight = 300.0f;
+    EXPECT_THROW(TsdfIntegrator(scene, params), InputError);
+    params.maxWeight = 255.0f;
+    EXPECT_NO_THROW(TsdfIntegrator(scene, params));
 }
 
 TEST(TsdfIntegrator, DepthOutsideTheRangeIsIgnored)
@@ -135,6 +197,7 @@ TEST(TsdfIntegrator, IdenticalForAnyThreadCount)
             const Eigen::Vector3d eye = centre + Eigen::Vector3d(0.8 * std::cos(i), 0.8 * std::sin(i), -0.6);
             integrator.integrate(renderFrame(testCamera(), lookAt(eye, centre), sphereHit(centre, 0.3), {40, 160, 220}));
         }
+        integrator.flush();
         return scene;
     };
     const Scene one = fuse(1), several = fuse(4);

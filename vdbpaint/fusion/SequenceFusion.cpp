@@ -85,6 +85,9 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
         }
         if (progress) progress(n + 1, frames.size(), ms);
     }
+    const auto t0 = std::chrono::steady_clock::now();
+    integrator.flush();
+    report.flushMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return report;
 }
 

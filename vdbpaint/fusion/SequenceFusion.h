@@ -3,7 +3,8 @@
 /// @brief Fusing a whole sequence: frame selection, damaged-frame policy, timings.
 ///
 /// Each frame is read (the reader decodes its depth and colour side by side), then integrated;
-/// integrationMs times the integration alone.
+/// integrationMs times the integration alone. At the end the integrator is flushed (its weights
+/// and colours written to the scene's grids, once for the whole run), timed as flushMs.
 /// A damaged frame (FrameError) is skipped and reported, or, when @c strict, rethrown.
 
 #include "vdbpaint/fusion/TsdfIntegrator.h"
@@ -34,6 +35,7 @@ struct SequenceFusionReport {
     size_t fused = 0;
     std::vector<std::string> skipped;   ///< "file: reason" of each skipped frame
     std::vector<double> integrationMs;  ///< per fused frame, integration only (no reading)
+    double flushMs = 0.0;               ///< TsdfIntegrator::flush() after the last frame
     double medianIntegrationMs() const;
 };
 

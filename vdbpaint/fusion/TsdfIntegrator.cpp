@@ -6,7 +6,13 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <openvdb/tree/LeafManager.h>
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_reduce.h>
+
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #include <algorithm>
 #include <array>
@@ -22,6 +28,7 @@ namespace internal {
 
 using LeafT = openvdb::FloatTree::LeafNodeType;
 using ColorLeafT = openvdb::Vec3fTree::LeafNodeType;
+using RecordLeafT = openvdb::Int64Tree::LeafNodeType;
 constexpr int kLeafDim = static_cast<int>(LeafT::DIM);
 
 constexpr int kBrickDim = kLeafDim / 2; ///< a leaf is 2x2x2 bricks of 4^3 voxels
@@ -146,11 +153,18 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
     return leaves;
 }
 
+// A voxel's fusion record in the integrator's own tree: one int64 of four 16-bit lanes, weight x
+// kWeightScale and red, green, blue x 65535 (0..1). 8 bytes a voxel against the 16 of the Scene's
+// float weight and Vec3f colour, so the update moves 40 % fewer bytes; written to the Scene's
+// grids by flush(). 16 bits hold the weight to 1/256 and a colour average to 1/257 of an 8-bit step.
+constexpr float kWeightScale = 256.0f;
+constexpr float kColorScale = 257.0f; ///< 8-bit value -> record units (255 -> 65535)
+constexpr float kLargestWeight = 65535.0f / kWeightScale;
+
 struct LeafSet {
     uint8_t bricks;
     LeafT* sdf;
-    LeafT* weight;
-    ColorLeafT* color;
+    RecordLeafT* records;
 };
 
 /// Weight of an observation one truncation behind the surface (the ramp's floor, > 0 so that a
@@ -172,7 +186,35 @@ inline Column loadColumn(const float* p)
     return c;
 }
 inline void storeColumn(float* p, Column c) { std::memcpy(p, &c, sizeof c); }
-inline unsigned laneBits(ColumnMask m) { return unsigned(m[0] & 1) | unsigned(m[1] & 2) | unsigned(m[2] & 4) | unsigned(m[3] & 8); }
+/// 8 lanes of 16 bits: two voxel records, or one channel of 4 voxels and another channel of them.
+using Lanes16 = uint16_t __attribute__((vector_size(16)));
+/// Two records (w r g b, w r g b) and the next two -> (w w w w, r r r r), and back (self-inverse).
+constexpr Lanes16 kFirstChannels = {0, 4, 8, 12, 1, 5, 9, 13};
+/// The same two pairs of records -> (g g g g, b b b b), and back.
+constexpr Lanes16 kSecondChannels = {2, 6, 10, 14, 3, 7, 11, 15};
+inline Column lowLanes(Lanes16 v)
+{
+    return __builtin_convertvector(reinterpret_cast<ColumnIndex>(__builtin_shuffle(v, Lanes16{}, Lanes16{0, 8, 1, 8, 2, 8, 3, 8})), Column);
+}
+inline Column highLanes(Lanes16 v)
+{
+    return __builtin_convertvector(reinterpret_cast<ColumnIndex>(__builtin_shuffle(v, Lanes16{}, Lanes16{4, 8, 5, 8, 6, 8, 7, 8})), Column);
+}
+/// Rounds two columns of values in 0..65535 to (low, high) 16-bit lanes.
+inline Lanes16 narrow(Column low, Column high)
+{
+    const ColumnIndex a = __builtin_convertvector(low + 0.5f, ColumnIndex), b = __builtin_convertvector(high + 0.5f, ColumnIndex);
+    return __builtin_shuffle(reinterpret_cast<Lanes16>(a), reinterpret_cast<Lanes16>(b), Lanes16{0, 2, 4, 6, 8, 10, 12, 14});
+}
+/// Bit i set where lane i is true.
+inline unsigned laneBits(ColumnMask m)
+{
+#if defined(__SSE__)
+    return static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<__m128>(m))); // one instruction, not four extracts
+#else
+    return unsigned(m[0] & 1) | unsigned(m[1] & 2) | unsigned(m[2] & 4) | unsigned(m[3] & 8);
+#endif
+}
 
 /// Updates the voxels of a leaf's touched bricks from the frame. Returns how many were updated.
 /// Templated on colour so the colour-free path carries no per-voxel branch.
@@ -191,9 +233,9 @@ __attribute__((always_inline)) inline size_t integrateLeaf(const LeafSet& leaf, 
     const float dzA = step(0, 2), dzB = step(1, 2), dzZ = step(2, 2);
 
     float* const sdf = leaf.sdf->buffer().data();
-    float* const weight = leaf.weight->buffer().data();
-    openvdb::Vec3f* const rgb = kColor ? leaf.color->buffer().data() : nullptr;
+    int64_t* const records = leaf.records->buffer().data();
     const int w = cam.width;
+    const int lastRgbWord = 3 * cam.width * cam.height - 4;
     const float maxU = float(cam.width) - 0.5f, maxV = float(cam.height) - 0.5f;
     // Voxels nearer than this cannot reach valid depth; it also keeps 1/Z away from Z <= 0.
     const float nearZ = minDepth - truncation;
@@ -230,36 +272,48 @@ __attribute__((always_inline)) inline size_t integrateLeaf(const LeafSet& leaf, 
             // it, where the measurement says least about the voxel.
             const Column ramp = columnMin(Column{} + 1.0f, columnMax(Column{} + kMinBehindWeight, 1.0f + sd * invTruncation));
             const Column wn = on ? ramp : Column{};
-            const Column w0 = loadColumn(weight + offset0);
+            // The column's 4 records, as lanes of weight and red, green and blue.
+            Lanes16 pair0, pair1;
+            std::memcpy(&pair0, records + offset0, sizeof pair0);
+            std::memcpy(&pair1, records + offset0 + 2, sizeof pair1);
+            const Lanes16 wr = __builtin_shuffle(pair0, pair1, kFirstChannels), gb = __builtin_shuffle(pair0, pair1, kSecondChannels);
+            const Column w0 = lowLanes(wr) * (1.0f / kWeightScale);
             const Column total = w0 + wn;
             const Column inv1 = 1.0f / columnMax(total, Column{} + 1e-6f);
             const Column keep = on ? w0 * inv1 : Column{} + 1.0f, add = wn * inv1;
             const Column target = on ? columnMin(sd, Column{} + truncation) : Column{}; // sd may be NaN off the band
             storeColumn(sdf + offset0, loadColumn(sdf + offset0) * keep + add * target);
-            storeColumn(weight + offset0, columnMin(total, Column{} + maxWeight));
+            const Column w1 = (on ? columnMin(total, Column{} + maxWeight) : w0) * kWeightScale; // w0 again: exact
+            Lanes16 wrOut, gbOut;
             if constexpr (kColor) {
-                // 4 RGB voxels are 12 floats: three registers, with keep and add spread to match.
-                float* out = &rgb[offset0][0];
-                const Column addColor = add * (1.0f / 255.0f);
-                const uint8_t* c0 = colorData + 3 * pixel[0];
-                const uint8_t* c1 = colorData + 3 * pixel[1];
-                const uint8_t* c2 = colorData + 3 * pixel[2];
-                const uint8_t* c3 = colorData + 3 * pixel[3];
-                const Column in0 = {float(c0[0]), float(c0[1]), float(c0[2]), float(c1[0])};
-                const Column in1 = {float(c1[1]), float(c1[2]), float(c2[0]), float(c2[1])};
-                const Column in2 = {float(c2[2]), float(c3[0]), float(c3[1]), float(c3[2])};
-                constexpr ColumnIndex s0 = {0, 0, 0, 1}, s1 = {1, 1, 2, 2}, s2 = {2, 3, 3, 3};
-                storeColumn(out, loadColumn(out) * __builtin_shuffle(keep, s0) + in0 * __builtin_shuffle(addColor, s0));
-                storeColumn(out + 4, loadColumn(out + 4) * __builtin_shuffle(keep, s1) + in1 * __builtin_shuffle(addColor, s1));
-                storeColumn(out + 8, loadColumn(out + 8) * __builtin_shuffle(keep, s2) + in2 * __builtin_shuffle(addColor, s2));
+                // Each pixel's RGB in one 4-byte load, the three channels then split lane-wise.
+                const auto rgbOf = [&](int p) {
+                    const int at = std::min(3 * p, lastRgbWord); // the last pixel's word ends the image
+                    uint32_t word;
+                    std::memcpy(&word, colorData + at, sizeof word);
+                    return int32_t(word >> (8 * (3 * p - at)));
+                };
+                const ColumnIndex rgb = {rgbOf(pixel[0]), rgbOf(pixel[1]), rgbOf(pixel[2]), rgbOf(pixel[3])};
+                const Column addColor = add * kColorScale; // 8-bit pixel -> 16-bit record units
+                const Column red = highLanes(wr) * keep + __builtin_convertvector(rgb & 0xFF, Column) * addColor;
+                const Column green = lowLanes(gb) * keep + __builtin_convertvector((rgb >> 8) & 0xFF, Column) * addColor;
+                const Column blue = highLanes(gb) * keep + __builtin_convertvector((rgb >> 16) & 0xFF, Column) * addColor;
+                wrOut = narrow(w1, red);
+                gbOut = narrow(green, blue);
+            } else {
+                wrOut = __builtin_shuffle(narrow(w1, w1), wr, Lanes16{0, 1, 2, 3, 12, 13, 14, 15});
+                gbOut = gb;
             }
+            pair0 = __builtin_shuffle(wrOut, gbOut, kFirstChannels);
+            pair1 = __builtin_shuffle(wrOut, gbOut, kSecondChannels);
+            std::memcpy(records + offset0, &pair0, sizeof pair0);
+            std::memcpy(records + offset0 + 2, &pair1, sizeof pair1);
         }
       }
     }
     // Activity is set once per leaf rather than bit by bit in the loop.
     leaf.sdf->setValueMask(leaf.sdf->getValueMask() | touched);
-    leaf.weight->setValueMask(leaf.weight->getValueMask() | touched);
-    if constexpr (kColor) leaf.color->setValueMask(leaf.color->getValueMask() | touched);
+    leaf.records->setValueMask(leaf.records->getValueMask() | touched);
     return touched.countOn(); // a voxel is updated at most once a frame
 }
 
@@ -286,10 +340,87 @@ VDBPAINT_CPU_CLONES size_t integrateLeafOnThisCpu(const LeafSet& leaf, const Pro
 
 TsdfIntegrator::TsdfIntegrator(Scene& scene, const FusionParams& params) : mScene(scene), mParams(params)
 {
+    using namespace internal;
     if (!(params.minDepth >= 0 && params.minDepth < params.maxDepth))
         throw InputError(fmt::format("depth range {}-{} m is empty", params.minDepth, params.maxDepth));
     if (params.pixelStride < 1) throw InputError("pixel stride must be >= 1");
-    if (!(params.maxWeight >= 1)) throw InputError("max weight must be >= 1");
+    if (!(params.maxWeight >= 1 && params.maxWeight <= kLargestWeight))
+        throw InputError(fmt::format("max weight must be in 1-{:.0f}", std::floor(kLargestWeight)));
+    // Records of what the scene holds already, so fusion continues from it.
+    mRecords = std::make_unique<openvdb::Int64Tree>(int64_t(0));
+    mRecords->topologyUnion(scene.weight->tree());
+    mRecords->voxelizeActiveTiles();
+    const openvdb::FloatTree& weightTree = scene.weight->tree();
+    const openvdb::Vec3fTree& colorTree = scene.color->tree();
+    openvdb::tree::LeafManager<openvdb::Int64Tree>(*mRecords).foreach([&](RecordLeafT& leaf, size_t) {
+        const LeafT* weight = weightTree.probeConstLeaf(leaf.origin());
+        const ColorLeafT* color = colorTree.probeConstLeaf(leaf.origin());
+        for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) {
+            const openvdb::Vec3f c = color ? color->getValue(n) : openvdb::Vec3f(0.0f);
+            const auto lane = [](float v, float scale, float largest) {
+                return uint64_t(std::clamp(v * scale + 0.5f, 0.0f, largest));
+            };
+            const float w = weight ? weight->getValue(n) : 0.0f;
+            leaf.setValueOnly(n, int64_t(lane(w, kWeightScale, 65535.0f) | lane(c[0], 65535.0f, 65535.0f) << 16 |
+                                         lane(c[1], 65535.0f, 65535.0f) << 32 | lane(c[2], 65535.0f, 65535.0f) << 48));
+        }
+    });
+    mRecordLeaves = mRecords->leafCount();
+}
+
+TsdfIntegrator::~TsdfIntegrator()
+{
+    if (mUnflushed.empty() && !mFlushAll) return;
+    try {
+        flush();
+    } catch (const std::exception& e) {
+        spdlog::error("fusion: weights and colours could not be written to the scene: {}", e.what());
+    }
+}
+
+void TsdfIntegrator::flush()
+{
+    using namespace internal;
+    std::vector<openvdb::Coord> origins;
+    if (mFlushAll) {
+        for (auto leaf = mRecords->cbeginLeaf(); leaf; ++leaf) origins.push_back(leaf->origin());
+    } else {
+        origins = std::move(mUnflushed);
+        std::sort(origins.begin(), origins.end());
+        origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+    }
+    mUnflushed.clear();
+    mFlushAll = false;
+
+    struct Target {
+        const RecordLeafT* records;
+        LeafT* weight;
+        ColorLeafT* color; ///< null: colour is not fused and the scene has none there
+    };
+    std::vector<Target> targets;
+    targets.reserve(origins.size());
+    openvdb::tree::ValueAccessor<openvdb::FloatTree> weightAcc(mScene.weight->tree());
+    openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(mScene.color->tree());
+    for (const openvdb::Coord& origin : origins)
+        if (const RecordLeafT* records = mRecords->probeConstLeaf(origin))
+            targets.push_back({records, weightAcc.touchLeaf(origin),
+                               mParams.integrateColor ? colorAcc.touchLeaf(origin) : colorAcc.probeLeaf(origin)});
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, targets.size(), 64), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+            const Target& t = targets[i];
+            const int64_t* records = t.records->buffer().data();
+            float* weight = t.weight->buffer().data();
+            for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) weight[n] = float(uint64_t(records[n]) & 0xFFFF) * (1.0f / kWeightScale);
+            t.weight->setValueMask(t.records->getValueMask());
+            if (!t.color) continue;
+            openvdb::Vec3f* color = t.color->buffer().data();
+            for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) {
+                const uint64_t r = uint64_t(records[n]);
+                color[n] = openvdb::Vec3f(float((r >> 16) & 0xFFFF), float((r >> 32) & 0xFFFF), float(r >> 48)) * (1.0f / 65535.0f);
+            }
+            t.color->setValueMask(t.records->getValueMask());
+        }
+    });
 }
 
 IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
@@ -308,36 +439,38 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     const double trunc = mScene.truncation();
     IntegrationStats stats;
 
-    // Pass 1: find the band's leaves in all three trees (in parallel: after the first frames
-    // nearly all exist), then allocate the missing ones (serial: it changes the trees).
+    // Pass 1: find the band's leaves in the sdf and record trees (in parallel: after the first
+    // frames nearly all exist), then allocate the missing ones (serial: it changes the trees).
     const std::vector<BandLeaf> band = bandLeaves(frame, mParams, voxel, trunc);
     std::vector<LeafSet> leaves(band.size());
     {
         openvdb::FloatTree& sdfTree = mScene.sdf->tree();
-        openvdb::FloatTree& weightTree = mScene.weight->tree();
-        openvdb::Vec3fTree& colorTree = mScene.color->tree();
-        const bool withColor = mParams.integrateColor;
         tbb::parallel_for(tbb::blocked_range<size_t>(0, band.size(), 256), [&](const tbb::blocked_range<size_t>& range) {
-            openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree), weightAcc(weightTree);
-            openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(colorTree);
-            for (size_t i = range.begin(); i < range.end(); ++i) {
-                const openvdb::Coord& origin = band[i].origin;
-                leaves[i] = {band[i].bricks, sdfAcc.probeLeaf(origin), weightAcc.probeLeaf(origin),
-                             withColor ? colorAcc.probeLeaf(origin) : nullptr};
-            }
+            openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree);
+            openvdb::tree::ValueAccessor<openvdb::Int64Tree> recordAcc(*mRecords);
+            for (size_t i = range.begin(); i < range.end(); ++i)
+                leaves[i] = {band[i].bricks, sdfAcc.probeLeaf(band[i].origin), recordAcc.probeLeaf(band[i].origin)};
         });
-        openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree), weightAcc(weightTree);
-        openvdb::tree::ValueAccessor<openvdb::Vec3fTree> colorAcc(colorTree);
+        openvdb::tree::ValueAccessor<openvdb::FloatTree> sdfAcc(sdfTree);
+        openvdb::tree::ValueAccessor<openvdb::Int64Tree> recordAcc(*mRecords);
         for (LeafSet& leaf : leaves) {
-            if (leaf.sdf && leaf.weight && (leaf.color || !withColor)) continue;
+            if (leaf.sdf && leaf.records) continue;
             const openvdb::Coord origin = band[size_t(&leaf - leaves.data())].origin;
             if (!leaf.sdf) {
                 leaf.sdf = sdfAcc.touchLeaf(origin);
                 ++stats.newLeaves;
             }
-            if (!leaf.weight) leaf.weight = weightAcc.touchLeaf(origin);
-            if (!leaf.color && withColor) leaf.color = colorAcc.touchLeaf(origin);
+            if (!leaf.records) {
+                leaf.records = recordAcc.touchLeaf(origin);
+                ++mRecordLeaves;
+            }
         }
+    }
+    // Once more leaves wait than there are, flush() rewrites them all instead of sorting the list.
+    if (!mFlushAll) for (const BandLeaf& b : band) mUnflushed.push_back(b.origin);
+    if (mUnflushed.size() > mRecordLeaves) {
+        mFlushAll = true;
+        mUnflushed.clear();
     }
     stats.leaves = leaves.size();
     for (const LeafSet& l : leaves) stats.bricks += std::bitset<8>(l.bricks).count();

@@ -6,7 +6,15 @@
 /// Scene scene(0.006, 0.024);
 /// TsdfIntegrator integrator(scene, FusionParams{});
 /// for (...) integrator.integrate(frame);   // RgbdFrame from a SequenceReader
+/// integrator.flush();                      // scene.weight and scene.color now hold the frames too
 /// @endcode
+///
+/// While it fuses, the integrator keeps each voxel's weight and colour in a tree of its own, one
+/// int64 a voxel (16-bit weight and RGB), and writes the scene's float "weight" and Vec3f "color"
+/// grids in flush(): an update then reads and writes 12 bytes a voxel (sdf and record) instead
+/// of 20, which made integration about 10 % faster (BM_Integrate640x480, alternated runs). integrate() writes the signed distance directly. Call flush() before reading weights
+/// or colours while the integrator lives; the destructor flushes what is left. A new integrator
+/// starts from the weights and colours the scene holds, so fusion can go on in later sessions.
 ///
 /// Each frame runs in two TBB-parallel passes:
 /// 1. Allocation: each @c pixelStride block of depth pixels casts one ray through its centre at
@@ -35,13 +43,15 @@
 #include "vdbpaint/scene/Scene.h"
 
 #include <cstddef>
+#include <memory>
+#include <vector>
 
 namespace vdbpaint {
 
 struct FusionParams {
     double minDepth = 0.2;        ///< metres; nearer depth samples are ignored
     double maxDepth = 4.0;        ///< metres; farther depth samples are ignored
-    float maxWeight = 128.0f;     ///< cap of the accumulated weight, so the model keeps adapting
+    float maxWeight = 128.0f;     ///< cap of the accumulated weight, so the model keeps adapting (1-255)
     bool integrateColor = true;   ///< fuse colour (when the frame has colour)
     int pixelStride = 4;          ///< allocation samples NxN pixel blocks once where their footprint allows (>= 1)
     /// Also update voxels of allocated leaves that lie more than one truncation in front of the
@@ -59,16 +69,31 @@ struct IntegrationStats {
 
 class TsdfIntegrator {
 public:
-    /// @throw InputError if @a params are inconsistent (minDepth >= maxDepth, stride < 1, ...).
+    /// @throw InputError if @a params are inconsistent (minDepth >= maxDepth, stride < 1, maxWeight
+    /// outside 1-255, ...). Reads the scene's weights and colours (a pass over its voxels).
     TsdfIntegrator(Scene& scene, const FusionParams& params);
+    /// Flushes.
+    ~TsdfIntegrator();
+    TsdfIntegrator(const TsdfIntegrator&) = delete;
+    TsdfIntegrator& operator=(const TsdfIntegrator&) = delete;
 
     /// Fuses one frame. @throw FrameError naming the frame if its depth is not CV_32FC1 or the
     /// colour size differs from the depth size.
     IntegrationStats integrate(const RgbdFrame& frame);
 
+    /// Writes the weights and colours integrated since the last flush into the scene's "weight"
+    /// and "color" grids (the signed distance is written by integrate() itself). Call it before
+    /// reading those grids while the integrator lives; the destructor calls it too.
+    void flush();
+
 private:
     Scene& mScene;
     FusionParams mParams;
+    /// Weight and colour of every fused voxel, packed in one int64 (see the .cpp's record format).
+    std::unique_ptr<openvdb::Int64Tree> mRecords;
+    size_t mRecordLeaves = 0;
+    std::vector<openvdb::Coord> mUnflushed; ///< leaf origins integrated since the last flush, repeats included
+    bool mFlushAll = false; ///< more were integrated than mUnflushed lists
 };
 
 } // namespace vdbpaint
