@@ -41,6 +41,23 @@ inline int floorToInt(float v)
     return i - (static_cast<float>(i) > v);
 }
 
+// A brick column of 4 voxels in one register (GCC/Clang vector extensions: SSE on x86-64, NEON on
+// ARM). Eigen's 4-arrays compiled their comparisons and int casts to scalar branches here.
+static_assert(kBrickDim == 4, "a column is one 4-lane register");
+using Column = float __attribute__((vector_size(16)));
+using ColumnMask = int32_t __attribute__((vector_size(16))); ///< lanes -1 (true) or 0
+using ColumnIndex = int32_t __attribute__((vector_size(16)));
+constexpr Column kColumnIndex = {0.0f, 1.0f, 2.0f, 3.0f};
+inline Column columnMin(Column a, Column b) { return a < b ? a : b; }
+inline Column columnMax(Column a, Column b) { return a > b ? a : b; }
+inline Column loadColumn(const float* p)
+{
+    Column c;
+    std::memcpy(&c, p, sizeof c);
+    return c;
+}
+inline void storeColumn(float* p, Column c) { std::memcpy(p, &c, sizeof c); }
+
 /// A leaf the band passes through, and which of its 8 bricks (bit = 4 bx + 2 by + bz) it touches.
 struct BandLeaf {
     openvdb::Coord origin;
@@ -99,14 +116,27 @@ std::vector<BandLeaf> bandLeaves(const RgbdFrame& frame, const FusionParams& p, 
             for (int u0 = 0; u0 < depth.cols; u0 += block) {
                 const int u1 = std::min(depth.cols, u0 + block);
                 // The block's farthest valid depth sets the spacing (the footprint grows with depth).
+                // Four pixels at a time, without branches: this visits every pixel of the frame.
+                Column farLanes{}, nearLanes = Column{} + maxDepth;
                 float zFar = 0.0f, zNear = maxDepth;
                 for (int v = v0; v < v1; ++v) {
                     const float* row = depth.ptr<float>(v);
-                    for (int u = u0; u < u1; ++u) {
-                        const bool valid = measured(row[u]);
-                        zFar = std::max(zFar, valid ? row[u] : 0.0f);
-                        zNear = std::min(zNear, valid ? row[u] : maxDepth);
+                    int u = u0;
+                    for (; u + 4 <= u1; u += 4) {
+                        const Column z = loadColumn(row + u);
+                        const ColumnMask valid = (z >= minDepth) & (z <= maxDepth);
+                        farLanes = valid ? columnMax(farLanes, z) : farLanes;
+                        nearLanes = valid ? columnMin(nearLanes, z) : nearLanes;
                     }
+                    for (; u < u1; ++u)
+                        if (measured(row[u])) {
+                            zFar = std::max(zFar, row[u]);
+                            zNear = std::min(zNear, row[u]);
+                        }
+                }
+                for (int lane = 0; lane < 4; ++lane) {
+                    zFar = std::max(zFar, farLanes[lane]);
+                    zNear = std::min(zNear, nearLanes[lane]);
                 }
                 if (zFar == 0.0f) continue; // nothing valid in the block
                 const int step = std::clamp(static_cast<int>(reach / zFar), 1, block);
@@ -170,22 +200,6 @@ struct LeafSet {
 /// Weight of an observation one truncation behind the surface (the ramp's floor, > 0 so that a
 /// voxel's first observation always counts).
 constexpr float kMinBehindWeight = 0.05f;
-// A brick column of 4 voxels in one register (GCC/Clang vector extensions: SSE on x86-64, NEON on
-// ARM). Eigen's 4-arrays compiled their comparisons and int casts to scalar branches here.
-static_assert(kBrickDim == 4, "a column is one 4-lane register");
-using Column = float __attribute__((vector_size(16)));
-using ColumnMask = int32_t __attribute__((vector_size(16))); ///< lanes -1 (true) or 0
-using ColumnIndex = int32_t __attribute__((vector_size(16)));
-constexpr Column kColumnIndex = {0.0f, 1.0f, 2.0f, 3.0f};
-inline Column columnMin(Column a, Column b) { return a < b ? a : b; }
-inline Column columnMax(Column a, Column b) { return a > b ? a : b; }
-inline Column loadColumn(const float* p)
-{
-    Column c;
-    std::memcpy(&c, p, sizeof c);
-    return c;
-}
-inline void storeColumn(float* p, Column c) { std::memcpy(p, &c, sizeof c); }
 /// 8 lanes of 16 bits: two voxel records, or one channel of 4 voxels and another channel of them.
 using Lanes16 = uint16_t __attribute__((vector_size(16)));
 /// Two records (w r g b, w r g b) and the next two -> (w w w w, r r r r), and back (self-inverse).
