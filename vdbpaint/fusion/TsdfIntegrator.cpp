@@ -3,11 +3,11 @@
 #include "vdbpaint/core/Error.h"
 
 #include <fmt/format.h>
+#include <openvdb/tree/LeafManager.h>
+#include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <openvdb/tree/LeafManager.h>
-#include <spdlog/spdlog.h>
 #include <tbb/parallel_reduce.h>
 
 #if defined(__SSE__)
@@ -191,6 +191,19 @@ constexpr float kWeightScale = 256.0f;
 constexpr float kColorScale = 257.0f; ///< 8-bit value -> record units (255 -> 65535)
 constexpr float kLargestWeight = 65535.0f / kWeightScale;
 
+inline int64_t packRecord(float weight, const openvdb::Vec3f& color)
+{
+    const auto lane = [](float v) { return uint64_t(std::clamp(v + 0.5f, 0.0f, 65535.0f)); };
+    return int64_t(lane(weight * kWeightScale) | lane(color[0] * 65535.0f) << 16 | lane(color[1] * 65535.0f) << 32 |
+                   lane(color[2] * 65535.0f) << 48);
+}
+inline float recordWeight(int64_t record) { return float(uint64_t(record) & 0xFFFF) * (1.0f / kWeightScale); }
+inline openvdb::Vec3f recordColor(int64_t record)
+{
+    const uint64_t r = uint64_t(record);
+    return openvdb::Vec3f(float((r >> 16) & 0xFFFF), float((r >> 32) & 0xFFFF), float(r >> 48)) * (1.0f / 65535.0f);
+}
+
 struct LeafSet {
     uint8_t bricks;
     LeafT* sdf;
@@ -369,15 +382,8 @@ TsdfIntegrator::TsdfIntegrator(Scene& scene, const FusionParams& params) : mScen
     openvdb::tree::LeafManager<openvdb::Int64Tree>(*mRecords).foreach([&](RecordLeafT& leaf, size_t) {
         const LeafT* weight = weightTree.probeConstLeaf(leaf.origin());
         const ColorLeafT* color = colorTree.probeConstLeaf(leaf.origin());
-        for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) {
-            const openvdb::Vec3f c = color ? color->getValue(n) : openvdb::Vec3f(0.0f);
-            const auto lane = [](float v, float scale, float largest) {
-                return uint64_t(std::clamp(v * scale + 0.5f, 0.0f, largest));
-            };
-            const float w = weight ? weight->getValue(n) : 0.0f;
-            leaf.setValueOnly(n, int64_t(lane(w, kWeightScale, 65535.0f) | lane(c[0], 65535.0f, 65535.0f) << 16 |
-                                         lane(c[1], 65535.0f, 65535.0f) << 32 | lane(c[2], 65535.0f, 65535.0f) << 48));
-        }
+        for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n)
+            leaf.setValueOnly(n, packRecord(weight ? weight->getValue(n) : 0.0f, color ? color->getValue(n) : openvdb::Vec3f(0.0f)));
     });
     mRecordLeaves = mRecords->leafCount();
 }
@@ -424,14 +430,11 @@ void TsdfIntegrator::flush()
             const Target& t = targets[i];
             const int64_t* records = t.records->buffer().data();
             float* weight = t.weight->buffer().data();
-            for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) weight[n] = float(uint64_t(records[n]) & 0xFFFF) * (1.0f / kWeightScale);
+            for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) weight[n] = recordWeight(records[n]);
             t.weight->setValueMask(t.records->getValueMask());
             if (!t.color) continue;
             openvdb::Vec3f* color = t.color->buffer().data();
-            for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) {
-                const uint64_t r = uint64_t(records[n]);
-                color[n] = openvdb::Vec3f(float((r >> 16) & 0xFFFF), float((r >> 32) & 0xFFFF), float(r >> 48)) * (1.0f / 65535.0f);
-            }
+            for (openvdb::Index n = 0; n < RecordLeafT::SIZE; ++n) color[n] = recordColor(records[n]);
             t.color->setValueMask(t.records->getValueMask());
         }
     });
