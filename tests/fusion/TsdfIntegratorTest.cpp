@@ -25,6 +25,22 @@ Scene fusedPlane(int frames = 5, double voxel = 0.01)
     return scene;
 }
 
+/// Asserts that @a a and @a b fused the same voxels to exactly the same sdf, weight and colour.
+void expectSameVoxels(const Scene& a, const Scene& b)
+{
+    ASSERT_EQ(a.activeVoxelCount(), b.activeVoxelCount());
+    auto sdf = b.sdf->getConstAccessor();
+    auto weight = b.weight->getConstAccessor();
+    auto color = b.color->getConstAccessor();
+    for (auto it = a.sdf->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord& ijk = it.getCoord();
+        ASSERT_TRUE(sdf.isValueOn(ijk));
+        ASSERT_EQ(*it, sdf.getValue(ijk));
+        ASSERT_EQ(a.weight->tree().getValue(ijk), weight.getValue(ijk));
+        ASSERT_EQ(a.color->tree().getValue(ijk), color.getValue(ijk));
+    }
+}
+
 } // namespace
 
 TEST(TsdfIntegrator, PlaneZeroCrossingWithinHalfVoxel)
@@ -127,16 +143,7 @@ TEST(TsdfIntegrator, ANewIntegratorContinuesFromTheScene)
         for (int i = 3 * part; i < 3 * part + 3; ++i) integrator.integrate(frame(i));
     }
     ASSERT_GT(once.activeVoxelCount(), 1000u);
-    ASSERT_EQ(once.activeVoxelCount(), twice.activeVoxelCount());
-    auto sdf = twice.sdf->getConstAccessor();
-    auto weight = twice.weight->getConstAccessor();
-    auto color = twice.color->getConstAccessor();
-    for (auto it = once.sdf->cbeginValueOn(); it; ++it) {
-        const openvdb::Coord& ijk = it.getCoord();
-        ASSERT_EQ(*it, sdf.getValue(ijk));
-        ASSERT_EQ(once.weight->tree().getValue(ijk), weight.getValue(ijk));
-        ASSERT_EQ(once.color->tree().getValue(ijk), color.getValue(ijk));
-    }
+    expectSameVoxels(once, twice);
 }
 
 TEST(TsdfIntegrator, MaxWeightAboveTheRecordRangeIsRejected)
@@ -202,17 +209,7 @@ TEST(TsdfIntegrator, IdenticalForAnyThreadCount)
     };
     const Scene one = fuse(1), several = fuse(4);
     ASSERT_GT(one.sdf->tree().leafCount(), 500u); // enough leaves to be split between tasks
-    ASSERT_EQ(one.activeVoxelCount(), several.activeVoxelCount());
-    auto sdf = several.sdf->getConstAccessor();
-    auto weight = several.weight->getConstAccessor();
-    auto color = several.color->getConstAccessor();
-    for (auto it = one.sdf->cbeginValueOn(); it; ++it) {
-        const openvdb::Coord& ijk = it.getCoord();
-        ASSERT_TRUE(sdf.isValueOn(ijk));
-        ASSERT_EQ(*it, sdf.getValue(ijk));
-        ASSERT_EQ(one.weight->tree().getValue(ijk), weight.getValue(ijk));
-        ASSERT_EQ(one.color->tree().getValue(ijk), color.getValue(ijk));
-    }
+    expectSameVoxels(one, several);
 }
 
 TEST(TsdfIntegrator, CarvingAlsoUpdatesFreeSpaceInBandLeaves)
