@@ -56,11 +56,12 @@ std::vector<Eigen::Vector3d> spreadSurfacePoints(const Scene& scene, int count)
     return points;
 }
 
-MeanFieldParams paramsFor(MeanFieldMethod method, int fastStencilSize = MeanFieldParams{}.fastStencilSize)
+MeanFieldParams paramsFor(MeanFieldMethod method, int fastStencilSize = MeanFieldParams{}.fastStencilSize, bool vectorised = true)
 {
     MeanFieldParams p;
     p.method = method;
     p.fastStencilSize = fastStencilSize;
+    p.vectorised = vectorised;
     p.confidence = 2.0; // no confidence skipping: every scheduled voxel is updated
     return p;
 }
@@ -123,12 +124,13 @@ void setCommonCounters(benchmark::State& state, const MeanFieldSolver& solver)
     state.counters["converge_iters"] = prepared().convergenceIterations;
 }
 
-void BM_MeanFieldFullIteration(benchmark::State& state, MeanFieldMethod method)
+void BM_MeanFieldFullIteration(benchmark::State& state, MeanFieldMethod method, bool vectorised)
 {
     const Prepared& base = prepared(); // before limiting the threads: converges once, at full width
     const tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(state.range(0)));
     Scene scene = workingCopy(base.scene);
-    MeanFieldSolver solver(scene, method == MeanFieldMethod::Fast ? paramsFor(method, static_cast<int>(state.range(1))) : paramsFor(method));
+    MeanFieldSolver solver(scene, method == MeanFieldMethod::Fast ? paramsFor(method, static_cast<int>(state.range(1)), vectorised)
+                                                                  : paramsFor(method, MeanFieldParams{}.fastStencilSize, vectorised));
     const openvdb::CoordBBox bounds = scene.labelQ->evalActiveVoxelBoundingBox();
     size_t updated = 0;
     double ms = 0.0;
@@ -141,6 +143,7 @@ void BM_MeanFieldFullIteration(benchmark::State& state, MeanFieldMethod method)
         ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     }
     setCommonCounters(state, solver);
+    state.counters["avx512"] = solver.vectorisedMessages() ? 1.0 : 0.0;
     state.SetItemsProcessed(static_cast<int64_t>(updated));
     state.counters["ms_per_Mvoxel"] = ms / double(state.iterations()) / (double(solver.bandVoxelCount()) * 1e-6);
 }
@@ -188,10 +191,13 @@ void BM_MeanFieldLocalStroke(benchmark::State& state, MeanFieldMethod method)
 }
 
 // Fast: (threads, stencil offsets); 40 is the default, 24 trades agreement for speed, 48 and 72 speed for agreement.
-BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, fast, MeanFieldMethod::Fast)->ArgNames({"threads", "stencil"})
+BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, fast, MeanFieldMethod::Fast, true)->ArgNames({"threads", "stencil"})
     ->Args({1, 40})->Args({2, 40})->Args({2, 24})->Args({2, 48})->Args({2, 72})->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(3)->Repetitions(3)->ReportAggregatesOnly(true);
-BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, reference, MeanFieldMethod::Reference)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
+// The portable message loop, as on CPUs without AVX-512 (the counter avx512 says which kernel ran).
+BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, fast_portable, MeanFieldMethod::Fast, false)->ArgNames({"threads", "stencil"})
+    ->Args({1, 40})->Args({2, 40})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(BM_MeanFieldFullIteration, reference, MeanFieldMethod::Reference, true)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_MeanFieldLocalStroke, fast, MeanFieldMethod::Fast)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()
     ->Iterations(50)->Repetitions(3)->ReportAggregatesOnly(true);

@@ -7,6 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+#include <sstream>
+#include <vector>
+
 using namespace vdbpaint;
 using namespace vdbpaint::test;
 
@@ -209,4 +213,54 @@ TEST(MeanFieldSolver, RejectsBadParameters)
     p = MeanFieldParams{};
     p.sigmaA = 0;
     EXPECT_THROW(MeanFieldSolver(scene, p), InputError);
+}
+
+TEST(MeanFieldSolver, VectorisedAndPortableMessagesGiveTheSameQ)
+{
+    // Nine classes painted in dabs 2 cm apart over a striped plane, so that neighbourhoods hold
+    // many classes. Q must match bit for bit after every step, for stencils with and without a
+    // partial last group of 8 offsets (40, 36, 122).
+    const auto stripes = [](int x, int y) { return openvdb::Vec3f(0.1f * float((x + 40) % 7), 0.5f, 0.1f * float((y + 40) % 5)); };
+    std::istringstream table("0 background\n1 a\n2 b\n3 c\n4 d\n5 e\n6 f\n7 g\n8 h\n9 i\n");
+    const ClassTable classes = ClassTable::parse(table, "test classes");
+    struct Case {
+        MeanFieldMethod method;
+        int stencil;
+    };
+    for (const Case c : {Case{MeanFieldMethod::Fast, 40}, Case{MeanFieldMethod::Fast, 36}, Case{MeanFieldMethod::Reference, 0}}) {
+        std::vector<Scene> scenes;
+        std::vector<std::unique_ptr<MeanFieldSolver>> solvers;
+        for (int i = 0; i < 2; ++i) {
+            scenes.push_back(colouredPlane(stripes));
+            scenes.back().classes = classes;
+        }
+        for (int i = 0; i < 2; ++i) {
+            MeanFieldParams p;
+            p.method = c.method;
+            if (c.stencil) p.fastStencilSize = c.stencil;
+            else p.radius = 0.03; // the reference's 122 offsets: within the vector kernel's 128
+            p.vectorised = i == 0;
+            p.confidence = 2.0; // every voxel, every step
+            solvers.push_back(std::make_unique<MeanFieldSolver>(scenes[i], p));
+            for (int k = 0; k < 9; ++k) applyStroke(scenes[i], *solvers[i], paintAt(1 + k, -0.08 + 0.02 * k, 0.03 * (k % 3 - 1), 0.015));
+        }
+        EXPECT_FALSE(solvers[1]->vectorisedMessages());
+        if (!solvers[0]->vectorisedMessages()) {
+            GTEST_SKIP() << "this CPU has no AVX-512 BW: only the portable kernel runs";
+        }
+        size_t manyClasses = 0;
+        for (int step = 0; step < 12; ++step) {
+            solvers[0]->step();
+            solvers[1]->step();
+            for (auto a = scenes[0].labelQ->tree().cbeginLeaf(); a; ++a) {
+                const auto* b = scenes[1].labelQ->tree().probeConstLeaf(a->origin());
+                ASSERT_NE(b, nullptr);
+                for (int n = 0; n < 512; ++n) {
+                    ASSERT_EQ(a->getValue(n), b->getValue(n)) << "step " << step << " voxel " << a->offsetToGlobalCoord(n);
+                    manyClasses += ClassDistribution::unpack(a->getValue(n)).count() == ClassDistribution::kSlots;
+                }
+            }
+        }
+        EXPECT_GT(manyClasses, 100u); // the dabs did mix: many voxels list four classes
+    }
 }

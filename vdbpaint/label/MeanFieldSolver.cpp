@@ -10,10 +10,16 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <tuple>
+#include <utility>
 
 namespace vdbpaint {
 
@@ -205,6 +211,10 @@ private:
 };
 const NegExpTable negExp;
 
+/// exp(x) for x <= 0, an energy relative to the best: the best itself (x = 0, usually one of the
+/// few terms) costs no call, and std::exp(0) is 1 exactly, so the result is the same.
+inline float expRelative(float x) { return x == 0.0f ? 1.0f : std::exp(x); }
+
 /// What the weight cache reads of one neighbouring leaf.
 struct NeighbourLeaf {
     const LeafMask* band = nullptr; ///< null: no band leaf there
@@ -233,7 +243,189 @@ struct Scratch {
     std::array<Candidate, kNumClassIds> energy;
     std::vector<uint64_t> neighbourQ; ///< the voxel's band neighbours' packed Q, in stencil order
     std::vector<int32_t> neighbourLambda; ///< their encoded lambda - 1
+    std::vector<int64_t> paddedQ; ///< see fillPaddedQ
 };
+
+/// Copies the Q of a leaf and of its neighbours up to @a pad voxels away into a dense block of
+/// side 8 + 2 pad, x-major like a leaf, so that every stencil offset is one fixed index step.
+/// @a leaves: the neighbour leaves' Q by table index (absent: an empty leaf), as the steps keep them.
+/// Pad > 0 is the padding known at compile time (every row is then three fixed-size copies: a
+/// memmove call per short copy took a third of the time); 0 reads it from @a pad.
+template<int Pad>
+void fillPaddedQ(const int64_t* const* leaves, int reachLeaves, int pad, int64_t* padded)
+{
+    if constexpr (Pad > 0) pad = Pad;
+    const int width = 2 * reachLeaves + 1;
+    const auto leafOf = [](int v) { return (v >= 0 ? v : v - (kLeafDim - 1)) / kLeafDim; };
+    for (int x = -pad; x < kLeafDim + pad; ++x)
+        for (int y = -pad; y < kLeafDim + pad; ++y) {
+            const int lx = leafOf(x), ly = leafOf(y), row = leafOffset(x - lx * kLeafDim, y - ly * kLeafDim, 0);
+            const int64_t* const* column = leaves + ((lx + reachLeaves) * width + ly + reachLeaves) * width + reachLeaves;
+            std::memcpy(padded + pad, column[0] + row, kLeafDim * sizeof(int64_t));
+            if constexpr (Pad > 0) {
+                static_assert(Pad <= kLeafDim);
+                std::memcpy(padded, column[-1] + row + kLeafDim - Pad, Pad * sizeof(int64_t));
+                std::memcpy(padded + Pad + kLeafDim, column[1] + row, Pad * sizeof(int64_t));
+            } else {
+                for (int i = 0; i < pad; ++i) {
+                    const int below = i - pad, above = kLeafDim + i;
+                    padded[i] = column[leafOf(below)][row + below - leafOf(below) * kLeafDim];
+                    padded[pad + kLeafDim + i] = column[leafOf(above)][row + above - leafOf(above) * kLeafDim];
+                }
+            }
+            padded += kLeafDim + 2 * pad;
+        }
+}
+
+using PaddedQFill = void (*)(const int64_t* const*, int, int, int64_t*);
+PaddedQFill paddedQFill(int pad)
+{
+    constexpr std::array<PaddedQFill, kLeafDim + 1> fixed{fillPaddedQ<0>, fillPaddedQ<1>, fillPaddedQ<2>, fillPaddedQ<3>, fillPaddedQ<4>,
+                                                          fillPaddedQ<5>, fillPaddedQ<6>, fillPaddedQ<7>, fillPaddedQ<8>};
+    return pad <= kLeafDim ? fixed[size_t(pad)] : fillPaddedQ<0>;
+}
+
+/// One voxel's stencil: its neighbours' Q and their encoded lambda_ij.
+struct VoxelStencil {
+    const int64_t* q;       ///< the voxel's Q in the padded block (fillPaddedQ)
+    const int32_t* offsets; ///< per stencil offset: its index step in the padded block
+    const uint8_t* edges;   ///< per stencil offset: encoded lambda_ij, 0 = no band neighbour
+    int size;
+};
+
+/// The pairwise messages of one voxel: scratch.message[id] = sum over its band neighbours j of
+/// (encoded lambda_ij - 1) * quanta_j(id), for every class id other than background listed by a
+/// band neighbour; those ids are appended to scratch.touched (and flagged in isTouched) in the
+/// order they are first met. Returns the number of band neighbours. Integer sums: the two
+/// kernels below give the same messages, hence the same Q.
+using MessageKernel = int (*)(const VoxelStencil&, Scratch&, int& touchedCount);
+
+/// Portable kernel. Gathers the band neighbours first, compacted without branches (whether an
+/// offset has one is as good as random: a branch on it mispredicts half the time; absent leaves
+/// read an empty one), so the loads overlap; then accumulates runs of equal neighbours at once:
+/// in a settled region neighbours often hold the same Q.
+int messagesPortable(const VoxelStencil& v, Scratch& scratch, int& touchedCount)
+{
+    uint64_t* const nq = scratch.neighbourQ.data();
+    int32_t* const nl = scratch.neighbourLambda.data();
+    int inBand = 0;
+    for (int o = 0; o < v.size; ++o) {
+        nq[inBand] = static_cast<uint64_t>(v.q[v.offsets[o]]);
+        nl[inBand] = v.edges[o] - 1;
+        inBand += v.edges[o] != 0;
+    }
+    const auto accumulate = [&](uint64_t bits, int32_t lambda) {
+        // Empty or background-only neighbours carry no pairwise support.
+        if ((bits & kClassBytes) == 0) return;
+        for (int slot = 0; slot < ClassDistribution::kSlots; ++slot, bits >>= 16) {
+            const int32_t quanta = static_cast<int32_t>((bits >> 8) & 0xFF);
+            if (!quanta) break;
+            const uint8_t id = static_cast<uint8_t>(bits);
+            if (id == 0) continue; // background gives no pairwise support (see header)
+            if (!scratch.isTouched[id]) {
+                scratch.isTouched[id] = true;
+                scratch.touched[touchedCount++] = id;
+            }
+            scratch.message[id] += lambda * quanta;
+        }
+    };
+    uint64_t run = 0;
+    int32_t runLambda = 0;
+    for (int o = 0; o < inBand; ++o) {
+        if (nq[o] == run) {
+            runLambda += nl[o];
+            continue;
+        }
+        accumulate(run, runLambda);
+        run = nq[o];
+        runLambda = nl[o];
+    }
+    accumulate(run, runLambda);
+    return inBand;
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define VDBPAINT_AVX512_MESSAGES 1
+#define VDBPAINT_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,bmi")))
+/// AVX-512 kernel for stencils of @a Groups groups of 8 offsets, a Q slot (class id, quanta) per
+/// 16-bit lane. The neighbours' Q is gathered, each lane's class id, quanta and lambda kept (in
+/// registers: the group count is fixed); then one pass per class present: the lanes holding that
+/// class are summed with a multiply-add and retired, until no lane is left. A neighbourhood holds
+/// few classes, so this does a few vector passes where the portable loop branches per neighbour
+/// and slot.
+template<int Groups>
+VDBPAINT_AVX512 int messagesAvx512(const VoxelStencil& v, Scratch& scratch, int& touchedCount)
+{
+    alignas(64) uint16_t ids[32 * Groups];
+    __m512i idLanes[Groups], quantaLanes[Groups], lambdaLanes[Groups];
+    uint32_t remaining[Groups];
+    const __m512i idBits = _mm512_set1_epi16(0x00FF), quantaBits = _mm512_set1_epi16(static_cast<int16_t>(0xFF00));
+    int inBand = 0;
+#pragma GCC unroll 16
+    for (int g = 0; g < Groups; ++g) {
+        const int left = v.size - 8 * g;
+        const __mmask8 lanes = left >= 8 ? __mmask8(0xFF) : __mmask8((1u << left) - 1);
+        const int32_t* o = v.offsets + 8 * g;
+        const __m512i q = _mm512_set_epi64(v.q[o[7]], v.q[o[6]], v.q[o[5]], v.q[o[4]], v.q[o[3]], v.q[o[2]], v.q[o[1]], v.q[o[0]]);
+        // Each offset's code in the 4 lanes of its Q; lambda = code - 1 where there is a band neighbour.
+        const __m512i code = _mm512_maskz_cvtepu8_epi64(lanes, _mm_maskz_loadu_epi8(lanes, v.edges + 8 * g));
+        const __m512i codeLanes = _mm512_shufflehi_epi16(_mm512_shufflelo_epi16(code, 0), 0);
+        const __mmask32 band = _mm512_test_epi16_mask(codeLanes, codeLanes);
+        inBand += __builtin_popcount(band) / ClassDistribution::kSlots;
+        lambdaLanes[g] = _mm512_maskz_sub_epi16(band, codeLanes, _mm512_set1_epi16(1));
+        idLanes[g] = _mm512_and_si512(q, idBits);
+        _mm512_store_si512(ids + 32 * g, idLanes[g]);
+        quantaLanes[g] = _mm512_srli_epi16(q, 8);
+        // Slots that count: a band neighbour's, listed (quanta > 0), not background (see header).
+        remaining[g] = _mm512_mask_test_epi16_mask(_mm512_mask_test_epi16_mask(band, q, idBits), q, quantaBits);
+    }
+    for (int first = 0;;) {
+        while (first < Groups && remaining[first] == 0) ++first;
+        if (first == Groups) break;
+        const uint16_t id = ids[32 * first + __builtin_ctz(remaining[first])];
+        const __m512i idWanted = _mm512_set1_epi16(static_cast<int16_t>(id));
+        __m512i sum = _mm512_setzero_si512();
+#pragma GCC unroll 16
+        for (int g = 0; g < Groups; ++g) { // the groups before first hold no lane left: no match
+            const __mmask32 match = _mm512_mask_cmpeq_epi16_mask(remaining[g], idLanes[g], idWanted);
+            remaining[g] &= ~match;
+            sum = _mm512_add_epi32(sum, _mm512_madd_epi16(_mm512_maskz_mov_epi16(match, quantaLanes[g]), lambdaLanes[g]));
+        }
+        // Horizontal sum (GCC 12's _mm512_reduce_add_epi32 warns of an uninitialised temporary).
+        const __m256i half = _mm256_add_epi32(_mm512_maskz_extracti64x4_epi64(0xFF, sum, 0), _mm512_maskz_extracti64x4_epi64(0xFF, sum, 1));
+        __m128i quarter = _mm_add_epi32(_mm256_castsi256_si128(half), _mm256_extracti128_si256(half, 1));
+        quarter = _mm_add_epi32(quarter, _mm_shuffle_epi32(quarter, 0x4E));
+        quarter = _mm_add_epi32(quarter, _mm_shuffle_epi32(quarter, 0xB1));
+        scratch.message[id] = _mm_cvtsi128_si32(quarter);
+        scratch.isTouched[id] = true;
+        scratch.touched[touchedCount++] = static_cast<uint8_t>(id);
+    }
+    return inBand;
+}
+
+template<size_t... G>
+constexpr std::array<MessageKernel, sizeof...(G)> avx512Kernels(std::index_sequence<G...>)
+{
+    return {messagesAvx512<int(G) + 1>...};
+}
+#endif
+
+/// The AVX-512 kernel where the CPU has it, @a vectorised asks for it and the stencil has at most
+/// 128 offsets (the reference's at 3 voxels' radius: 122), else the portable one.
+MessageKernel messageKernel(bool vectorised, size_t stencilSize)
+{
+#ifdef VDBPAINT_AVX512_MESSAGES
+    static const bool hasAvx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                                  __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi");
+    constexpr auto kernels = avx512Kernels(std::make_index_sequence<16>());
+    const size_t groups = (stencilSize + 7) / 8;
+    if (vectorised && hasAvx512 && groups >= 1 && groups <= kernels.size()) return kernels[groups - 1];
+#else
+    (void)vectorised;
+    (void)stencilSize;
+#endif
+    return messagesPortable;
+}
 
 } // namespace internal
 
@@ -269,6 +461,10 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
     std::sort(mStencil.begin(), mStencil.end(),
               [](const Offset& a, const Offset& b) { return std::tie(a.dx, a.dy, a.dz) < std::tie(b.dx, b.dy, b.dz); });
     mReachLeaves = (reach + internal::kLeafDim - 1) / internal::kLeafDim;
+    for (const Offset& o : mStencil) mPadding = std::max({mPadding, std::abs(o.dx), std::abs(o.dy), std::abs(o.dz)});
+    const int side = internal::kLeafDim + 2 * mPadding;
+    for (const Offset& o : mStencil) mPaddedOffsets.push_back((o.dx * side + o.dy) * side + o.dz);
+    mPaddedOffsets.resize((mPaddedOffsets.size() + 7) / 8 * 8, 0);
     const int width = 2 * mReachLeaves + 1;
     for (int n = 0; n < internal::kLeafVoxels; ++n)
         for (const Offset& o : mStencil) {
@@ -415,6 +611,12 @@ void MeanFieldSolver::refresh()
             if (auto it = mLeafIndex.find(o); it != mLeafIndex.end()) mNeighbourLeaves[i * size_t(cells) + size_t(t)] = it->second;
         }
     });
+    // And their Q buffers as a step reads them (an empty leaf where there is no band leaf with
+    // colours and normals): a step then reads one contiguous table per leaf.
+    mNeighbourQ.assign(mLeaves.size() * size_t(cells), internal::kEmptyLeaf.data());
+    tbb::parallel_for(size_t(0), mLeaves.size(), [&](size_t i) {
+        forEachNeighbourLeaf(i, [&](int t, const BandLeaf& b) { mNeighbourQ[i * size_t(cells) + size_t(t)] = b.q->buffer().data(); });
+    });
     buildEdges();
     for (const openvdb::CoordBBox& box : changed) markDirty(box);
 }
@@ -470,6 +672,11 @@ void MeanFieldSolver::forgetClasses(const std::vector<int>& classes)
         if (mLeaves[i].dirty) markDirty(mLeaves[i].q->getNodeBoundingBox());
 }
 
+bool MeanFieldSolver::vectorisedMessages() const
+{
+    return internal::messageKernel(mParams.vectorised, mStencil.size()) != internal::messagesPortable;
+}
+
 size_t MeanFieldSolver::bandVoxelCount() const { return mScene.labelQ->activeVoxelCount(); }
 
 double MeanFieldSolver::edgeBytesPerVoxel() const { return static_cast<double>(mStencil.size()); }
@@ -496,7 +703,6 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     stats.leavesVisited = scheduled.size();
     if (scheduled.empty()) return stats;
 
-    const int width = 2 * mReachLeaves + 1;
     const size_t stencil = mStencil.size();
     const float messageUnit = mLambdaMax / (254.0f * 255.0f); // encoded lambda x quanta -> lambda x probability
     const float thetaBg = static_cast<float>(mParams.thetaBackground);
@@ -506,6 +712,10 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
     const int numClasses = static_cast<int>(mScene.classes.size());
     const int quantumConfident = static_cast<int>(std::ceil(mParams.confidence * 255.0));
     const openvdb::Int32Tree* userTree = mScene.userLabel ? &mScene.userLabel->tree() : nullptr;
+    const MessageKernel messages = messageKernel(mParams.vectorised, stencil);
+    const PaddedQFill fillPadded = paddedQFill(mPadding);
+    const int side = kLeafDim + 2 * mPadding;
+    const auto paddedIndex = [&](int n) { return (((n >> 6) + mPadding) * side + ((n >> 3) & 7) + mPadding) * side + (n & 7) + mPadding; };
 
     std::vector<uint8_t> leafChanged(scheduled.size(), 0);
     std::vector<size_t> leafUpdated(scheduled.size(), 0), leafLabelChanges(scheduled.size(), 0);
@@ -558,13 +768,13 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
         Scratch& scratch = scratchPool.local();
         scratch.neighbourQ.resize(stencil);
         scratch.neighbourLambda.resize(stencil);
-        std::vector<const int64_t*> table(size_t(width) * width * width);
+        const int side = kLeafDim + 2 * mPadding;
+        scratch.paddedQ.resize(size_t(side) * side * side);
         for (size_t r = begin; r < end; ++r) {
             const size_t s = keyed[backwards ? begin + end - 1 - r : r].second;
             const BandLeaf& leaf = mLeaves[scheduled[s]];
             const openvdb::Coord origin = leaf.q->origin();
-            std::fill(table.begin(), table.end(), kEmptyLeaf.data());
-            forEachNeighbourLeaf(size_t(scheduled[s]), [&](int t, const BandLeaf& b) { table[t] = b.q->buffer().data(); });
+            fillPadded(mNeighbourQ.data() + size_t(scheduled[s]) * neighbourCells(), mReachLeaves, mPadding, scratch.paddedQ.data());
             if (r + 1 < end) prefetchBandRows(mLeaves[scheduled[keyed[backwards ? begin + end - 2 - r : r + 1].second]]);
 
             // Unaries: the sources in order where they cover the voxel, eq. (5) elsewhere.
@@ -592,48 +802,10 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                     continue;
                 } else {
                     ++updated;
-                    const uint8_t* edge = leaf.edges.data() + size_t(k) * stencil;
-                    const uint32_t* hop = mHops.data() + size_t(n) * stencil;
-                    // Gather the band neighbours first, compacted without branches (whether an offset
-                    // has one is as good as random: a branch on it mispredicts half the time; absent
-                    // leaves read an empty one), so the loads overlap; then accumulate runs of equal
-                    // neighbours at once: in a settled region most neighbours hold the same Q.
-                    uint64_t* const nq = scratch.neighbourQ.data();
-                    int32_t* const nl = scratch.neighbourLambda.data();
-                    int inBand = 0;
-                    for (size_t o = 0; o < stencil; ++o) {
-                        nq[inBand] = static_cast<uint64_t>(table[hop[o] >> 16][hop[o] & 0xFFFF]);
-                        nl[inBand] = edge[o] - 1;
-                        inBand += edge[o] != 0;
-                    }
                     int touchedCount = 0;
-                    const auto accumulate = [&](uint64_t bits, int32_t lambda) {
-                        // Empty or background-only neighbours carry no pairwise support.
-                        if ((bits & kClassBytes) == 0) return;
-                        for (int slot = 0; slot < ClassDistribution::kSlots; ++slot, bits >>= 16) {
-                            const int32_t quanta = static_cast<int32_t>((bits >> 8) & 0xFF);
-                            if (!quanta) break;
-                            const uint8_t id = static_cast<uint8_t>(bits);
-                            if (id == 0) continue; // background gives no pairwise support (see header)
-                            if (!scratch.isTouched[id]) {
-                                scratch.isTouched[id] = true;
-                                scratch.touched[touchedCount++] = id;
-                            }
-                            scratch.message[id] += lambda * quanta;
-                        }
-                    };
-                    uint64_t run = 0;
-                    int32_t runLambda = 0;
-                    for (int o = 0; o < inBand; ++o) {
-                        if (nq[o] == run) {
-                            runLambda += nl[o];
-                            continue;
-                        }
-                        accumulate(run, runLambda);
-                        run = nq[o];
-                        runLambda = nl[o];
-                    }
-                    accumulate(run, runLambda);
+                    const int inBand = messages({scratch.paddedQ.data() + paddedIndex(n), mPaddedOffsets.data(),
+                                                 leaf.edges.data() + size_t(k) * stencil, static_cast<int>(stencil)},
+                                                scratch, touchedCount);
                     // Candidates: classes with a message, and the classes the unary lists.
                     const UnaryCosts& u = covered.isOn(n) ? scratch.unary[n] : background;
                     for (int c = 0; c < u.count; ++c)
@@ -658,13 +830,13 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                     if (touchedCount <= 8) { // usually 2-3 candidates: insertion sort beats the heap
                         for (int c = 1; c < touchedCount; ++c)
                             for (int j = c; j > 0 && better(energy[j], energy[j - 1]); --j) std::swap(energy[j], energy[j - 1]);
-                    } else {
-                        std::partial_sort(energy, energy + top, energy + touchedCount, better);
+                    } else { // a full sort: Z below is summed in this order, the same for either kernel
+                        std::sort(energy, energy + touchedCount, better);
                     }
                     const float best = touchedCount ? std::max(energy[0].first, -u.otherCost) : -u.otherCost;
-                    const float unlisted = std::exp(-u.otherCost - best);
+                    const float unlisted = expRelative(-u.otherCost - best);
                     float sum = static_cast<float>(std::max(0, numClasses - touchedCount)) * unlisted;
-                    for (int c = 0; c < touchedCount; ++c) sum += (energy[c].first = std::exp(energy[c].first - best)); // now e^(E - best)
+                    for (int c = 0; c < touchedCount; ++c) sum += (energy[c].first = expRelative(energy[c].first - best)); // now e^(E - best)
                     ClassDistribution d;
                     int slots = 0;
                     for (int c = 0; c < top; ++c) {
@@ -678,7 +850,7 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
                 }
                 if (result != q[n]) {
                     changed = true;
-                    q[n] = result;
+                    q[n] = scratch.paddedQ[paddedIndex(n)] = result; // the voxels after it see it (Gauss-Seidel)
                     const ClassDistribution after = ClassDistribution::unpack(result);
                     if (after.top() != before.top()) ++labelChanges;
                     maxChange = std::max(maxChange, largestChange(before, after));

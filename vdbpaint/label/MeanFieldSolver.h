@@ -82,6 +82,7 @@ struct MeanFieldParams {
     double confidence = 0.99;   ///< skip voxels at least this sure (adaptive scheduling); > 1 disables
     int fastStencilSize = 40;   ///< Fast: number of stencil offsets (>= 6); at 40 the labels agree with the reference on 98.7 % (ScanNet; 36: 98.1 %)
     double tolerance = 0.02;    ///< converged when no label changes and no Q_i(l) moves by more
+    bool vectorised = true;     ///< AVX-512 messages where the CPU has them; the results are identical either way
 };
 
 struct MeanFieldStepStats {
@@ -122,6 +123,9 @@ public:
     void writeLabels();
 
     size_t bandVoxelCount() const;
+    /// Whether steps sum the messages with the AVX-512 kernel (params().vectorised, a CPU with
+    /// AVX-512 BW and at most 128 stencil offsets); the portable loop otherwise. Same results.
+    bool vectorisedMessages() const;
     /// Number of stencil offsets of the chosen method.
     size_t stencilSize() const { return mStencil.size(); }
     /// Bytes per band voxel of Q (scene.labelQ).
@@ -151,6 +155,9 @@ private:
     std::vector<Offset> mStencil;
     /// Per (leaf offset n, stencil offset o): (neighbour-leaf table index << 16) | offset in that leaf.
     std::vector<uint32_t> mHops;
+    int mPadding = 0; ///< the stencil's reach in voxels along any axis
+    /// Per stencil offset: its index step in a leaf's padded Q block (side 8 + 2 mPadding, x-major).
+    std::vector<int32_t> mPaddedOffsets;
     float mLambdaMax = 0.0f; ///< theta_p + theta_a + theta_n: the largest possible lambda_ij
     int mReachLeaves = 1; ///< neighbour leaves within reach along each axis
     uint64_t mSweeps = 0; ///< steps run; odd steps sweep voxels backwards
@@ -159,6 +166,7 @@ private:
     std::vector<BandLeaf> mLeaves;
     std::unordered_map<openvdb::Coord, int32_t> mLeafIndex; ///< leaf origin -> index in mLeaves
     std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
+    std::vector<const int64_t*> mNeighbourQ; ///< the same positions' Q buffers as steps read them
 };
 
 } // namespace vdbpaint
