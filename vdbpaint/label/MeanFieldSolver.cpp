@@ -252,7 +252,7 @@ struct Scratch {
 /// Pad > 0 is the padding known at compile time (every row is then three fixed-size copies: a
 /// memmove call per short copy took a third of the time); 0 reads it from @a pad.
 template<int Pad>
-void fillPaddedQ(const int64_t* const* leaves, int reachLeaves, int pad, int64_t* padded)
+void fillPaddedQ(const int64_t* const* leaves, const int64_t* const* next, int reachLeaves, int pad, int64_t* padded)
 {
     if constexpr (Pad > 0) pad = Pad;
     const int width = 2 * reachLeaves + 1;
@@ -262,6 +262,13 @@ void fillPaddedQ(const int64_t* const* leaves, int reachLeaves, int pad, int64_t
             const int lx = leafOf(x), ly = leafOf(y), row = leafOffset(x - lx * kLeafDim, y - ly * kLeafDim, 0);
             const int64_t* const* column = leaves + ((lx + reachLeaves) * width + ly + reachLeaves) * width + reachLeaves;
             std::memcpy(padded + pad, column[0] + row, kLeafDim * sizeof(int64_t));
+            if (next) { // the same row of the next leaf's block: its first read otherwise waits on memory
+                const int64_t* const* ahead = next + (column - leaves);
+                __builtin_prefetch(ahead[-1] + row + kLeafDim - 1);
+                __builtin_prefetch(ahead[0] + row);
+                __builtin_prefetch(ahead[0] + row + kLeafDim - 1);
+                __builtin_prefetch(ahead[1] + row);
+            }
             if constexpr (Pad > 0) {
                 static_assert(Pad <= kLeafDim);
                 std::memcpy(padded, column[-1] + row + kLeafDim - Pad, Pad * sizeof(int64_t));
@@ -277,7 +284,7 @@ void fillPaddedQ(const int64_t* const* leaves, int reachLeaves, int pad, int64_t
         }
 }
 
-using PaddedQFill = void (*)(const int64_t* const*, int, int, int64_t*);
+using PaddedQFill = void (*)(const int64_t* const*, const int64_t* const*, int, int, int64_t*);
 PaddedQFill paddedQFill(int pad)
 {
     constexpr std::array<PaddedQFill, kLeafDim + 1> fixed{fillPaddedQ<0>, fillPaddedQ<1>, fillPaddedQ<2>, fillPaddedQ<3>, fillPaddedQ<4>,
@@ -751,19 +758,6 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
         i = j;
     }
     const bool backwards = (mSweeps++ & 1) != 0;
-    // Asks for the lines of a leaf's Q that hold band voxels (a line is one z-row of 8 voxels) and
-    // for its first edge weights while the leaf before it is updated: Q buffers are dense (4 KiB a
-    // leaf, about half of it band on ScanNet), and their first touch in a step otherwise waits on memory.
-    const auto prefetchBandRows = [](const BandLeaf& next) {
-        const char* q = reinterpret_cast<const char*>(next.q->buffer().data());
-        const LeafMask& band = next.q->getValueMask();
-        for (int x = 0; x < kLeafDim; ++x) {
-            const uint64_t word = band.template getWord<uint64_t>(x);
-            for (int y = 0; y < kLeafDim; ++y)
-                if ((word >> (8 * y)) & 0xFF) __builtin_prefetch(q + 8 * leafOffset(x, y, 0), 1);
-        }
-        if (!next.edges.empty()) __builtin_prefetch(next.edges.data());
-    };
     const auto updateBlock = [&](size_t begin, size_t end) {
         Scratch& scratch = scratchPool.local();
         scratch.neighbourQ.resize(stencil);
@@ -774,8 +768,10 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
             const size_t s = keyed[backwards ? begin + end - 1 - r : r].second;
             const BandLeaf& leaf = mLeaves[scheduled[s]];
             const openvdb::Coord origin = leaf.q->origin();
-            fillPadded(mNeighbourQ.data() + size_t(scheduled[s]) * neighbourCells(), mReachLeaves, mPadding, scratch.paddedQ.data());
-            if (r + 1 < end) prefetchBandRows(mLeaves[scheduled[keyed[backwards ? begin + end - 2 - r : r + 1].second]]);
+            const int32_t next = r + 1 < end ? scheduled[keyed[backwards ? begin + end - 2 - r : r + 1].second] : -1;
+            fillPadded(mNeighbourQ.data() + size_t(scheduled[s]) * neighbourCells(),
+                       next >= 0 ? mNeighbourQ.data() + size_t(next) * neighbourCells() : nullptr, mReachLeaves, mPadding, scratch.paddedQ.data());
+            if (next >= 0 && !mLeaves[next].edges.empty()) __builtin_prefetch(mLeaves[next].edges.data());
 
             // Unaries: the sources in order where they cover the voxel, eq. (5) elsewhere.
             LeafMask covered;
