@@ -784,72 +784,78 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
             int maxChange = 0;
             bool changed = false;
             int rank = backwards ? leaf.bandCount - 1 : 0; // of the voxel among the leaf's band voxels
-            for (int step = 0; step < kLeafVoxels; ++step) {
-                const int n = backwards ? kLeafVoxels - 1 - step : step;
-                if (!band.isOn(n)) continue;
-                const int k = backwards ? rank-- : rank++;
-                const ClassDistribution before = ClassDistribution::unpack(q[n]);
-                int64_t result;
-                if (user && user->isValueOn(n) && user->getValue(n) > 0) {
-                    result = ClassDistribution::certain(user->getValue(n)); // eq. (6): clamped
-                } else if (!leaf.dirty && before.quanta[0] >= quantumConfident) {
-                    continue; // adaptive scheduling: confident voxels are left alone
-                } else if (leaf.edges.empty()) {
-                    continue;
-                } else {
-                    ++updated;
-                    int touchedCount = 0;
-                    const int inBand = messages({scratch.paddedQ.data() + paddedIndex(n), mPaddedOffsets.data(),
-                                                 leaf.edges.data() + size_t(k) * stencil, static_cast<int>(stencil)},
-                                                scratch, touchedCount);
-                    // Candidates: classes with a message, and the classes the unary lists.
-                    const UnaryCosts& u = covered.isOn(n) ? scratch.unary[n] : background;
-                    for (int c = 0; c < u.count; ++c)
-                        if (!scratch.isTouched[u.classes[c]]) {
-                            scratch.isTouched[u.classes[c]] = true;
-                            scratch.touched[touchedCount++] = u.classes[c];
+            // The band voxels in offset order (or its reverse), by the set bits of the mask's words.
+            constexpr int kWords = int(LeafMask::WORD_COUNT);
+            for (int w = 0; w < kWords; ++w) {
+                const int word = backwards ? kWords - 1 - w : w;
+                for (uint64_t bits = band.template getWord<uint64_t>(word); bits;) {
+                    const int bit = backwards ? 63 - __builtin_clzll(bits) : __builtin_ctzll(bits);
+                    bits ^= uint64_t(1) << bit;
+                    const int n = word * 64 + bit;
+                    const int k = backwards ? rank-- : rank++;
+                    const int64_t old = q[n];
+                    int64_t result;
+                    if (user && user->isValueOn(n) && user->getValue(n) > 0) {
+                        result = ClassDistribution::certain(user->getValue(n)); // eq. (6): clamped
+                    } else if (!leaf.dirty && ClassDistribution::unpack(old).quanta[0] >= quantumConfident) {
+                        continue; // adaptive scheduling: confident voxels are left alone
+                    } else if (leaf.edges.empty()) {
+                        continue;
+                    } else {
+                        ++updated;
+                        int touchedCount = 0;
+                        const int inBand = messages({scratch.paddedQ.data() + paddedIndex(n), mPaddedOffsets.data(),
+                                                     leaf.edges.data() + size_t(k) * stencil, static_cast<int>(stencil)},
+                                                    scratch, touchedCount);
+                        // Candidates: classes with a message, and the classes the unary lists.
+                        const UnaryCosts& u = covered.isOn(n) ? scratch.unary[n] : background;
+                        for (int c = 0; c < u.count; ++c)
+                            if (!scratch.isTouched[u.classes[c]]) {
+                                scratch.isTouched[u.classes[c]] = true;
+                                scratch.touched[touchedCount++] = u.classes[c];
+                            }
+                        const float scale = messageUnit / static_cast<float>(std::max(inBand, 1));
+                        Candidate* const energy = scratch.energy.data();
+                        for (int c = 0; c < touchedCount; ++c) {
+                            const uint8_t id = scratch.touched[c];
+                            float cost = u.otherCost;
+                            for (int k = 0; k < u.count; ++k)
+                                if (u.classes[k] == id) cost = u.costs[k];
+                            energy[c] = {static_cast<float>(scratch.message[id]) * scale - cost, id};
+                            scratch.message[id] = 0;
+                            scratch.isTouched[id] = false;
                         }
-                    const float scale = messageUnit / static_cast<float>(std::max(inBand, 1));
-                    Candidate* const energy = scratch.energy.data();
-                    for (int c = 0; c < touchedCount; ++c) {
-                        const uint8_t id = scratch.touched[c];
-                        float cost = u.otherCost;
-                        for (int k = 0; k < u.count; ++k)
-                            if (u.classes[k] == id) cost = u.costs[k];
-                        energy[c] = {static_cast<float>(scratch.message[id]) * scale - cost, id};
-                        scratch.message[id] = 0;
-                        scratch.isTouched[id] = false;
+                        // Z over every class of the table: the unlisted ones sit at -otherCost.
+                        const int top = std::min(touchedCount, ClassDistribution::kSlots);
+                        const auto better = [](const Candidate& a, const Candidate& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
+                        if (touchedCount <= 8) { // usually 2-3 candidates: insertion sort beats the heap
+                            for (int c = 1; c < touchedCount; ++c)
+                                for (int j = c; j > 0 && better(energy[j], energy[j - 1]); --j) std::swap(energy[j], energy[j - 1]);
+                        } else { // a full sort: Z below is summed in this order, the same for either kernel
+                            std::sort(energy, energy + touchedCount, better);
+                        }
+                        const float best = touchedCount ? std::max(energy[0].first, -u.otherCost) : -u.otherCost;
+                        const float unlisted = expRelative(-u.otherCost - best);
+                        float sum = static_cast<float>(std::max(0, numClasses - touchedCount)) * unlisted;
+                        for (int c = 0; c < touchedCount; ++c) sum += (energy[c].first = expRelative(energy[c].first - best)); // now e^(E - best)
+                        ClassDistribution d;
+                        int slots = 0;
+                        for (int c = 0; c < top; ++c) {
+                            if (!(energy[c].first > unlisted)) break; // no better than an unlisted class
+                            const int quanta = static_cast<int>(255.0f * energy[c].first / sum + 0.5f);
+                            if (quanta <= 0) break;
+                            d.classes[slots] = energy[c].second;
+                            d.quanta[slots++] = static_cast<uint8_t>(std::min(quanta, 255));
+                        }
+                        result = d.pack();
                     }
-                    // Z over every class of the table: the unlisted ones sit at -otherCost.
-                    const int top = std::min(touchedCount, ClassDistribution::kSlots);
-                    const auto better = [](const Candidate& a, const Candidate& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
-                    if (touchedCount <= 8) { // usually 2-3 candidates: insertion sort beats the heap
-                        for (int c = 1; c < touchedCount; ++c)
-                            for (int j = c; j > 0 && better(energy[j], energy[j - 1]); --j) std::swap(energy[j], energy[j - 1]);
-                    } else { // a full sort: Z below is summed in this order, the same for either kernel
-                        std::sort(energy, energy + touchedCount, better);
+                    if (result != old) {
+                        changed = true;
+                        q[n] = scratch.paddedQ[paddedIndex(n)] = result; // the voxels after it see it (Gauss-Seidel)
+                        const ClassDistribution before = ClassDistribution::unpack(old), after = ClassDistribution::unpack(result);
+                        if (after.top() != before.top()) ++labelChanges;
+                        maxChange = std::max(maxChange, largestChange(before, after));
                     }
-                    const float best = touchedCount ? std::max(energy[0].first, -u.otherCost) : -u.otherCost;
-                    const float unlisted = expRelative(-u.otherCost - best);
-                    float sum = static_cast<float>(std::max(0, numClasses - touchedCount)) * unlisted;
-                    for (int c = 0; c < touchedCount; ++c) sum += (energy[c].first = expRelative(energy[c].first - best)); // now e^(E - best)
-                    ClassDistribution d;
-                    int slots = 0;
-                    for (int c = 0; c < top; ++c) {
-                        if (!(energy[c].first > unlisted)) break; // no better than an unlisted class
-                        const int quanta = static_cast<int>(255.0f * energy[c].first / sum + 0.5f);
-                        if (quanta <= 0) break;
-                        d.classes[slots] = energy[c].second;
-                        d.quanta[slots++] = static_cast<uint8_t>(std::min(quanta, 255));
-                    }
-                    result = d.pack();
-                }
-                if (result != q[n]) {
-                    changed = true;
-                    q[n] = scratch.paddedQ[paddedIndex(n)] = result; // the voxels after it see it (Gauss-Seidel)
-                    const ClassDistribution after = ClassDistribution::unpack(result);
-                    if (after.top() != before.top()) ++labelChanges;
-                    maxChange = std::max(maxChange, largestChange(before, after));
                 }
             }
             leafChanged[s] = changed;
