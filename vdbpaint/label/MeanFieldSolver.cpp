@@ -355,11 +355,11 @@ int messagesPortable(const VoxelStencil& v, Scratch& scratch, int& touchedCount)
 #define VDBPAINT_AVX512_MESSAGES 1
 #define VDBPAINT_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,bmi")))
 /// AVX-512 kernel for stencils of @a Groups groups of 8 offsets, a Q slot (class id, quanta) per
-/// 16-bit lane. The neighbours' Q is gathered, each lane's class id, quanta and lambda kept (in
-/// registers: the group count is fixed); then one pass per class present: the lanes holding that
-/// class are summed with a multiply-add and retired, until no lane is left. A neighbourhood holds
-/// few classes, so this does a few vector passes where the portable loop branches per neighbour
-/// and slot.
+/// 16-bit lane. The neighbours' Q is loaded (8 scalar loads into a vector: a vpgatherdq was no
+/// faster on AMD Zen 5), each lane's class id, quanta and lambda kept (in registers: the group
+/// count is fixed); then one pass per class present: the lanes holding that class are summed
+/// with a multiply-add and retired, until no lane is left. A neighbourhood holds few classes, so
+/// this does a few vector passes where the portable loop branches per neighbour and slot.
 template<int Groups>
 VDBPAINT_AVX512 int messagesAvx512(const VoxelStencil& v, Scratch& scratch, int& touchedCount)
 {
@@ -471,6 +471,7 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
     for (const Offset& o : mStencil) mPadding = std::max({mPadding, std::abs(o.dx), std::abs(o.dy), std::abs(o.dz)});
     const int side = internal::kLeafDim + 2 * mPadding;
     for (const Offset& o : mStencil) mPaddedOffsets.push_back((o.dx * side + o.dy) * side + o.dz);
+    // Whole groups of 8: the vector kernel's last group reads the voxel itself there (lambda 0).
     mPaddedOffsets.resize((mPaddedOffsets.size() + 7) / 8 * 8, 0);
     const int width = 2 * mReachLeaves + 1;
     for (int n = 0; n < internal::kLeafVoxels; ++n)
