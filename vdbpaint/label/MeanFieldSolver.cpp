@@ -772,6 +772,7 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
             const int32_t next = r + 1 < end ? scheduled[keyed[backwards ? begin + end - 2 - r : r + 1].second] : -1;
             fillPadded(mNeighbourQ.data() + size_t(scheduled[s]) * neighbourCells(),
                        next >= 0 ? mNeighbourQ.data() + size_t(next) * neighbourCells() : nullptr, mReachLeaves, mPadding, scratch.paddedQ.data());
+            if (r + 2 < end) __builtin_prefetch(&mLeaves[scheduled[keyed[backwards ? begin + end - 3 - r : r + 2].second]]);
             if (next >= 0 && !mLeaves[next].edges.empty()) __builtin_prefetch(mLeaves[next].edges.data());
 
             // Unaries: the sources in order where they cover the voxel, eq. (5) elsewhere.
