@@ -46,6 +46,12 @@
 /// costs one byte per stencil offset per band voxel (40 B fast, 122 B reference at the defaults),
 /// solver memory only, never saved.
 ///
+/// Messages. A step copies each leaf's Q and its neighbours' within the stencil's reach into a
+/// padded block (so every offset is one fixed index step), then sums each voxel's messages with
+/// one of two kernels that give the same integers, hence the same Q: an AVX-512 one (on CPUs with
+/// AVX-512 BW, for up to 128 offsets: 8 offsets per vector, one pass per class present) and a
+/// portable loop (runs of equal neighbours). @c vectorised = false forces the portable one.
+///
 /// Dynamics (section 5.2). Q lives in scene.labelQ (ClassDistribution packing) and persists
 /// between calls and sessions. A step is one sequential (Gauss-Seidel) sweep, as in classic
 /// mean-field, made parallel by colouring leaves: leaves whose coordinates agree modulo the reach
