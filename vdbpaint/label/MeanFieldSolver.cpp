@@ -763,7 +763,6 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
         Scratch& scratch = scratchPool.local();
         scratch.neighbourQ.resize(stencil);
         scratch.neighbourLambda.resize(stencil);
-        const int side = kLeafDim + 2 * mPadding;
         scratch.paddedQ.resize(size_t(side) * side * side);
         for (size_t r = begin; r < end; ++r) {
             const size_t s = keyed[backwards ? begin + end - 1 - r : r].second;
