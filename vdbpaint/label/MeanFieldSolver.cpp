@@ -764,14 +764,16 @@ MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
         scratch.neighbourQ.resize(stencil);
         scratch.neighbourLambda.resize(stencil);
         scratch.paddedQ.resize(size_t(side) * side * side);
+        // The r-th leaf of the block in this step's sweep order, as an index into scheduled.
+        const auto sweptAt = [&](size_t r) { return keyed[backwards ? begin + end - 1 - r : r].second; };
         for (size_t r = begin; r < end; ++r) {
-            const size_t s = keyed[backwards ? begin + end - 1 - r : r].second;
+            const size_t s = sweptAt(r);
             const BandLeaf& leaf = mLeaves[scheduled[s]];
             const openvdb::Coord origin = leaf.q->origin();
-            const int32_t next = r + 1 < end ? scheduled[keyed[backwards ? begin + end - 2 - r : r + 1].second] : -1;
+            const int32_t next = r + 1 < end ? scheduled[sweptAt(r + 1)] : -1;
             fillPadded(mNeighbourQ.data() + size_t(scheduled[s]) * neighbourCells(),
                        next >= 0 ? mNeighbourQ.data() + size_t(next) * neighbourCells() : nullptr, mReachLeaves, mPadding, scratch.paddedQ.data());
-            if (r + 2 < end) __builtin_prefetch(&mLeaves[scheduled[keyed[backwards ? begin + end - 3 - r : r + 2].second]]);
+            if (r + 2 < end) __builtin_prefetch(&mLeaves[scheduled[sweptAt(r + 2)]]);
             if (next >= 0 && !mLeaves[next].edges.empty()) __builtin_prefetch(mLeaves[next].edges.data());
 
             // Unaries: the sources in order where they cover the voxel, eq. (5) elsewhere.
