@@ -14,6 +14,12 @@ option(VDBPAINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(VDBPAINT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VDBPAINT_BUILD_BENCH "Build the Google Benchmark suite" ON)
 
+# Rebuilds (another build folder, another checkout) reuse objects through ccache when it is installed.
+find_program(VDBPAINT_CCACHE ccache)
+if(VDBPAINT_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${VDBPAINT_CCACHE})
+endif()
+
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 if(VDBPAINT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
