@@ -7,19 +7,23 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${VDBPAINT_BUILD_DIR:-$ROOT/build}"
 JOBS="${VDBPAINT_JOBS:-$(nproc)}"
 
-# Everything the build, the tests and the benchmarks need, from Debian bookworm.
-PACKAGES=(
+# What each part needs, from Debian bookworm: the library and CLI; the viewer (and rendering
+# tests under Xvfb); the tests, benchmarks and plots.
+CLI_PACKAGES=(
   build-essential cmake pkg-config
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev
   libeigen3-dev libopencv-dev libopenexr-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev libbenchmark-dev
-  libvtk9-dev libgl1-mesa-dri gnuplot-nox xvfb xauth
 )
+VIEWER_PACKAGES=(libvtk9-dev libgl1-mesa-dri xvfb xauth)
+TEST_PACKAGES=(libgtest-dev libbenchmark-dev gnuplot-nox)
 
+# install_missing_packages [PACKAGE...]: installs those not yet installed (default: all of the above).
 install_missing_packages() {
+  local wanted=("$@")
+  [ ${#wanted[@]} -eq 0 ] && wanted=("${CLI_PACKAGES[@]}" "${VIEWER_PACKAGES[@]}" "${TEST_PACKAGES[@]}")
   local missing=()
-  for p in "${PACKAGES[@]}"; do
+  for p in "${wanted[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
@@ -31,13 +35,33 @@ install_missing_packages() {
   $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
-build_release() {
-  local log="$BUILD_DIR.log"
+# configure ARGS...: configures BUILD_DIR in Release; the log goes to BUILD_DIR.log.
+configure() {
   mkdir -p "$BUILD_DIR"
-  if ! { cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" && cmake --build "$BUILD_DIR" -j "$JOBS"; } >"$log" 2>&1; then
-    grep -E "error|Error" "$log" | head -40 >&2
-    echo "build failed; full log: $log" >&2
-    exit 1
+  cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >"$BUILD_DIR.log" 2>&1 || build_failed
+}
+
+build_failed() {
+  grep -E "error|Error" "$BUILD_DIR.log" | head -40 >&2
+  echo "build failed; full log: $BUILD_DIR.log" >&2
+  exit 1
+}
+
+# build_release [CMAKE ARGS...]: everything: library, CLI, viewer, tests and benchmarks.
+build_release() {
+  configure -DVDBPAINT_BUILD_TESTS=ON -DVDBPAINT_BUILD_BENCH=ON -DVDBPAINT_BUILD_VIEWER=ON "$@"
+  cmake --build "$BUILD_DIR" -j "$JOBS" >>"$BUILD_DIR.log" 2>&1 || build_failed
+  grep -E "warning:" "$BUILD_DIR.log" | head -20 || true
+}
+
+# build_cli [viewer]: only the library and the CLI (and, with "viewer", vdbpaint-viewer): what
+# the main job needs, without the tests and benchmarks.
+build_cli() {
+  local viewer=OFF targets=(vdbpaint_cli)
+  if [ "${1:-}" = viewer ]; then
+    viewer=ON
+    targets+=(vdbpaint_viewer)
   fi
-  grep -E "warning:" "$log" | head -20 || true
+  configure -DVDBPAINT_BUILD_TESTS=OFF -DVDBPAINT_BUILD_BENCH=OFF -DVDBPAINT_BUILD_VIEWER=$viewer
+  cmake --build "$BUILD_DIR" -j "$JOBS" --target "${targets[@]}" >>"$BUILD_DIR.log" 2>&1 || build_failed
 }

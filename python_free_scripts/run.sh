@@ -1,19 +1,43 @@
 #!/usr/bin/env bash
-# The main job: set up, build, then render the built-in sample scene into an RGB-D sequence,
-# fuse it, and export a Houdini/Blender VDB and a PLY mesh. Outputs go to out/ (or $1).
+# The main job: the whole of SemanticPaint on the built-in synthetic room, with the project's own
+# commands. Renders an RGB-D sequence, fuses it with its ground-truth label images, paints a
+# simulated user's dabs, propagates them, trains the forest, labels a second rendering of the room
+# from other viewpoints, and exports the labelled volume, mesh and images.
+#
+#   python_free_scripts/run.sh [OUT] [--viewer]
+#
+# OUT defaults to out/. --viewer also builds vdbpaint-viewer and opens the labelled room in it.
+# Each step's messages go to OUT/logs/<step>.log; a failing step prints its log and stops.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
-install_missing_packages
-build_release
-OUT="${1:-$ROOT/out}"
-mkdir -p "$OUT"
-VDBPAINT="$BUILD_DIR/bin/vdbpaint"
-"$VDBPAINT" sample -o "$OUT/sample-seq"
-"$VDBPAINT" fuse "$OUT/sample-seq" --voxel 0.01 -o "$OUT/sample-scene.vdb"
-"$VDBPAINT" export "$OUT/sample-scene.vdb" --vdb "$OUT/sample-dcc.vdb" --mesh "$OUT/sample-mesh.ply"
-"$VDBPAINT" info "$OUT/sample-dcc.vdb"
-echo
-echo "outputs:"
-echo "  sequence     $OUT/sample-seq/ (colour, depth, pose, ground-truth labels)"
-echo "  scene        $OUT/sample-scene.vdb (sdf, weight, color)"
-echo "  DCC volume   $OUT/sample-dcc.vdb (surface, density, color, label) for Houdini/Blender"
-echo "  mesh         $OUT/sample-mesh.ply (binary PLY, per-vertex colour)"
+
+OUT="$ROOT/out"
+VIEWER=0
+for arg in "$@"; do
+  case "$arg" in
+    --viewer) VIEWER=1 ;;
+    -h|--help) sed -n '2,10s/^# \{0,1\}//p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -*) echo "run.sh: unknown option '$arg' (see --help)" >&2; exit 2 ;;
+    *) OUT="$arg" ;;
+  esac
+done
+
+start=$SECONDS
+if [ "$VIEWER" -eq 1 ]; then
+  install_missing_packages "${CLI_PACKAGES[@]}" "${VIEWER_PACKAGES[@]}"
+  echo "building the CLI and the viewer (Release, $BUILD_DIR) ..."
+  build_cli viewer
+else
+  install_missing_packages "${CLI_PACKAGES[@]}"
+  echo "building the CLI (Release, $BUILD_DIR) ..."
+  build_cli
+fi
+echo "built in $((SECONDS - start)) s"
+
+"$ROOT/python_free_scripts/main-job.sh" "$BUILD_DIR/bin/vdbpaint" "$OUT"
+echo "run.sh: $((SECONDS - start)) s in all"
+
+if [ "$VIEWER" -eq 1 ]; then
+  [ -n "${DISPLAY:-}" ] || { echo "no display (DISPLAY is unset): open $OUT/room-labelled.vdb in $BUILD_DIR/bin/vdbpaint-viewer on a desktop" >&2; exit 1; }
+  exec "$BUILD_DIR/bin/vdbpaint-viewer" "$OUT/room-labelled.vdb"
+fi
+echo "next: python_free_scripts/run.sh $OUT --viewer   (builds vdbpaint-viewer and opens the labelled room in it)"

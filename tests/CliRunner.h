@@ -45,13 +45,15 @@ struct CliResult {
 
 /// Runs `vdbpaint ARGS` in folder @a cwd; stdout and stderr land in files there (prefix @a tag).
 /// stderr goes through `head -c 64K`, which then closes the pipe: a runaway message kills the
-/// command with SIGPIPE instead of filling the disk. @a memoryLimitKiB > 0 runs it under ulimit -v.
-inline CliResult runCli(const std::filesystem::path& cwd, const std::string& args, const std::string& tag = "cli", long memoryLimitKiB = 0)
+/// command with SIGPIPE instead of filling the disk. @a ulimit, if not empty, are arguments of
+/// the shell's ulimit for the command alone (e.g. "-v 400000" for memory, "-f 8" for file size).
+inline CliResult runCliUnder(const std::string& ulimit, const std::filesystem::path& cwd, const std::string& args,
+                             const std::string& tag = "cli")
 {
     const std::filesystem::path out = cwd / (tag + ".out.txt"), err = cwd / (tag + ".err.txt"), rc = cwd / (tag + ".rc.txt");
-    const std::string limit = memoryLimitKiB > 0 ? "ulimit -v " + std::to_string(memoryLimitKiB) + " && " : "";
-    const std::string cmd = "cd " + quote(cwd) + " && { " + limit + quote(cliPath()) + " " + args + " 2>&1 >" +
-                            quote(out) + "; echo $? >" + quote(rc) + "; } | head -c " + std::to_string(kStderrCap) +
+    const std::string limit = ulimit.empty() ? "" : "ulimit " + ulimit + " && ";
+    const std::string cmd = "cd " + quote(cwd) + " && { (" + limit + quote(cliPath()) + " " + args + " 2>&1 >" +
+                            quote(out) + "); echo $? >" + quote(rc) + "; } | head -c " + std::to_string(kStderrCap) +
                             " >" + quote(err);
     CliResult r;
     if (run(cmd) != 0) {
@@ -62,6 +64,12 @@ inline CliResult runCli(const std::filesystem::path& cwd, const std::string& arg
     r.out = readText(out);
     r.err = readText(err);
     return r;
+}
+
+/// runCliUnder without a limit, or (@a memoryLimitKiB > 0) under ulimit -v.
+inline CliResult runCli(const std::filesystem::path& cwd, const std::string& args, const std::string& tag = "cli", long memoryLimitKiB = 0)
+{
+    return runCliUnder(memoryLimitKiB > 0 ? "-v " + std::to_string(memoryLimitKiB) : "", cwd, args, tag);
 }
 
 } // namespace vdbpaint::test

@@ -14,34 +14,53 @@
 
 namespace vdbpaint::cli {
 
+namespace {
+
+struct ExportArgs {
+    std::string input, vdb, mesh, compression = "blosc", meshColor = "surface";
+};
+
+void runExport(const ExportArgs& args)
+{
+    if (args.vdb.empty() && args.mesh.empty()) throw InputError("export: give --vdb FILE and/or --mesh FILE");
+    const Scene scene = Scene::load(args.input);
+    if (!args.vdb.empty()) {
+        DccExportOptions options;
+        options.compression = args.compression;
+        const std::vector<std::string> grids = exportDccVdb(scene, args.vdb, options);
+        fmt::print("wrote {} ({})\n", args.vdb, fmt::join(grids, ", "));
+    }
+    if (!args.mesh.empty()) {
+        TriangleMesh mesh = extractTriangleMesh(scene);
+        if (args.meshColor == "label") {
+            if (!scene.label) throw InputError(fmt::format("{}: --mesh-color label needs a label grid (run label or predict first)", args.input));
+            colorVerticesByLabel(mesh, scene.classes);
+        }
+        writePly(args.mesh, mesh, versionString());
+        fmt::print("wrote {} ({} vertices, {} triangles{})\n", args.mesh, mesh.points.size(), mesh.triangles.size(),
+                   mesh.labels.empty() ? "" : ", per-vertex label");
+    }
+}
+
+} // namespace
+
 void addExportCommand(CLI::App& app)
 {
-    struct Args {
-        std::string input, vdb, mesh, compression = "blosc";
-    };
-    auto args = std::make_shared<Args>();
+    auto args = std::make_shared<ExportArgs>();
     CLI::App* cmd = app.add_subcommand("export", "Export a scene for DCC tools: a Houdini/Blender .vdb and/or a PLY mesh");
-    cmd->add_option("SCENE", args->input, "Scene volume from fuse or import")->required();
+    cmd->add_option("SCENE", args->input, "Scene volume from fuse, import, label or predict")->required();
     cmd->add_option("--vdb", args->vdb, "Write surface (level set), density (fog), color, label grids (and prob_<class> fog grids when labelled) here");
-    cmd->add_option("--mesh", args->mesh, "Write a binary PLY triangle mesh with per-vertex colour here");
+    cmd->add_option("--mesh", args->mesh,
+                    "Write a binary PLY triangle mesh here, with per-vertex colour, and per-vertex label (int 'label', "
+                    "float 'scalar_label') when the scene is labelled");
+    cmd->add_option("--mesh-color", args->meshColor,
+                    "Vertex colours of the mesh: surface (the fused colour) or label (each class's display colour)")
+        ->check(CLI::IsMember({"surface", "label"}))
+        ->capture_default_str();
     cmd->add_option("--compression", args->compression, "VDB compression: blosc, zip or none")
         ->check(CLI::IsMember({"blosc", "zip", "none"}))
         ->capture_default_str();
-    cmd->callback([args] {
-        if (args->vdb.empty() && args->mesh.empty()) throw InputError("export: give --vdb FILE and/or --mesh FILE");
-        const Scene scene = Scene::load(args->input);
-        if (!args->vdb.empty()) {
-            DccExportOptions options;
-            options.compression = args->compression;
-            const std::vector<std::string> grids = exportDccVdb(scene, args->vdb, options);
-            fmt::print("wrote {} ({})\n", args->vdb, fmt::join(grids, ", "));
-        }
-        if (!args->mesh.empty()) {
-            const TriangleMesh mesh = extractTriangleMesh(scene);
-            writePly(args->mesh, mesh);
-            fmt::print("wrote {} ({} vertices, {} triangles)\n", args->mesh, mesh.points.size(), mesh.triangles.size());
-        }
-    });
+    cmd->callback([args] { runExport(*args); });
 }
 
 } // namespace vdbpaint::cli

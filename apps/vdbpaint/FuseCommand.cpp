@@ -3,31 +3,103 @@
 #include "SequenceArgs.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/fusion/LabelImageFusion.h"
 #include "vdbpaint/fusion/SequenceFusion.h"
+#include "vdbpaint/scene/ClassTable.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
+#include <filesystem>
 #include <memory>
+#include <optional>
 
 namespace vdbpaint::cli {
 
+namespace {
+
+struct FuseArgs {
+    SequenceArgs seq;
+    std::string output;
+    double voxel = 0.006;
+    double trunc = 0.0;
+    double minDepth = 0.2, maxDepth = 4.0;
+    float maxWeight = 128.0f;
+    int threads = 0;
+    bool strict = false;
+    bool noColor = false;
+    bool carve = false;
+    bool labels = false;
+};
+
+FusionParams fusionParams(const FuseArgs& args)
+{
+    FusionParams params;
+    params.minDepth = args.minDepth;
+    params.maxDepth = args.maxDepth;
+    params.maxWeight = args.maxWeight;
+    params.integrateColor = !args.noColor;
+    params.carveFreeSpace = args.carve;
+    return params;
+}
+
+/// The sequence's classes.txt (as `vdbpaint sample` writes it), if there is one.
+void readSequenceClasses(const std::filesystem::path& dir, Scene& scene)
+{
+    const std::filesystem::path file = dir / "classes.txt";
+    if (!std::filesystem::exists(file)) return;
+    scene.classes = ClassTable::read(file);
+    spdlog::info("{}: {} classes stored in the scene", file.string(), scene.classes.size());
+}
+
+void runFuse(const FuseArgs& args)
+{
+    std::unique_ptr<tbb::global_control> threads;
+    if (args.threads > 0)
+        threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
+    const double trunc = args.trunc > 0 ? args.trunc : 4.0 * args.voxel;
+    const FrameRange range = parseFrameRange(args.seq.frames);
+    auto sequence = openSequence(args.seq.dir, args.seq.options());
+    spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
+
+    Scene scene(args.voxel, trunc);
+    TsdfIntegrator integrator(scene, fusionParams(args));
+    std::optional<LabelImageFusion> labels;
+    FrameObserver observe;
+    if (args.labels) {
+        readSequenceClasses(args.seq.dir, scene);
+        labels.emplace(scene);
+        observe = [&](const RgbdFrame& frame) { labels->addFrame(frame); };
+    }
+
+    ProgressBar bar("fusing");
+    const auto report = fuseSequence(
+        *sequence, range, integrator, args.strict,
+        [&](size_t done, size_t total, double ms) { bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped"); },
+        observe);
+    bar.finish();
+    spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", report.flushMs);
+    if (report.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args.seq.dir));
+    if (labels) {
+        labels->writeTo(scene);
+        spdlog::info("ground truth from {} labelled pixels: {} gt_label voxels, {} gt_instance voxels", labels->voteCount(),
+                     scene.gtLabel->activeVoxelCount(), scene.gtInstance->activeVoxelCount());
+    }
+    scene.save(args.output);
+    const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
+    const auto voxels = scene.activeVoxelCount();
+    fmt::print("fused {} frames ({} skipped), {} active voxels, {:.1f} MiB ({:.1f} B/voxel), median integration "
+               "{:.2f} ms/frame -> {}\n",
+               report.fused, report.skipped.size(), voxels, mib, voxels ? double(scene.memoryBytes()) / double(voxels) : 0.0,
+               report.medianIntegrationMs(), args.output);
+}
+
+} // namespace
+
 void addFuseCommand(CLI::App& app)
 {
-    struct Args {
-        SequenceArgs seq;
-        std::string output;
-        double voxel = 0.006;
-        double trunc = 0.0;
-        double minDepth = 0.2, maxDepth = 4.0;
-        float maxWeight = 128.0f;
-        int threads = 0;
-        bool strict = false;
-        bool noColor = false;
-        bool carve = false;
-    };
-    auto args = std::make_shared<Args>();
+    auto args = std::make_shared<FuseArgs>();
     CLI::App* cmd = app.add_subcommand("fuse", "Fuse an RGB-D sequence into a TSDF volume (scene.vdb)");
     args->seq.add(*cmd);
     cmd->add_option("-o,--output", args->output, "Output scene volume (.vdb)")->required();
@@ -41,39 +113,11 @@ void addFuseCommand(CLI::App& app)
     cmd->add_flag("--no-color", args->noColor, "Do not fuse colour");
     cmd->add_flag("--carve", args->carve,
                   "Also update free space more than one truncation in front of the surface (within band leaves)");
-    cmd->callback([args] {
-        std::unique_ptr<tbb::global_control> threads;
-        if (args->threads > 0)
-            threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args->threads);
-        const double trunc = args->trunc > 0 ? args->trunc : 4.0 * args->voxel;
-        const FrameRange range = parseFrameRange(args->seq.frames);
-        auto sequence = openSequence(args->seq.dir, args->seq.options());
-        spdlog::info("{}: {} sequence, {} frames", args->seq.dir, sequence->format(), sequence->size());
-
-        Scene scene(args->voxel, trunc);
-        FusionParams params;
-        params.minDepth = args->minDepth;
-        params.maxDepth = args->maxDepth;
-        params.maxWeight = args->maxWeight;
-        params.integrateColor = !args->noColor;
-        params.carveFreeSpace = args->carve;
-        TsdfIntegrator integrator(scene, params);
-
-        ProgressBar bar("fusing");
-        const auto report = fuseSequence(*sequence, range, integrator, args->strict, [&](size_t done, size_t total, double ms) {
-            bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped");
-        });
-        bar.finish();
-        spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", report.flushMs);
-        if (report.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args->seq.dir));
-        scene.save(args->output);
-        const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
-        const auto voxels = scene.activeVoxelCount();
-        fmt::print("fused {} frames ({} skipped), {} active voxels, {:.1f} MiB ({:.1f} B/voxel), median integration "
-                   "{:.2f} ms/frame -> {}\n",
-                   report.fused, report.skipped.size(), voxels, mib, voxels ? double(scene.memoryBytes()) / double(voxels) : 0.0,
-                   report.medianIntegrationMs(), args->output);
-    });
+    cmd->add_flag("--labels", args->labels,
+                  "Also fuse the ground-truth label images beside each depth image (frame-NNNNNN.label.png and "
+                  ".instance.png, as 'vdbpaint sample' writes) into gt_label and gt_instance, for eval and "
+                  "simulate-strokes; the folder's classes.txt becomes the scene's class table");
+    cmd->callback([args] { runFuse(*args); });
 }
 
 } // namespace vdbpaint::cli

@@ -72,6 +72,13 @@ void addSampleCommand(CLI::App& app)
         ->check(CLI::Range(1, 1000000));
     cmd->add_option("--size", args->size, "Image size WxH in pixels")->capture_default_str();
     cmd->add_option("--seed", args->options.seed, "Noise seed (same seed, same files)")->capture_default_str();
+    cmd->add_option("--orbit-radius-scale", args->options.orbit.radiusScale,
+                    "Scale the scene's camera orbit radius (e.g. 0.7 for a second rendering from nearer)")
+        ->capture_default_str();
+    cmd->add_option("--orbit-height-offset", args->options.orbit.heightOffset, "Raise (or, negative, lower) the camera orbit, metres")
+        ->capture_default_str();
+    cmd->add_option("--orbit-phase", args->options.orbit.phaseDegrees, "Start the orbit this many degrees further round")
+        ->capture_default_str();
     cmd->add_flag("--noise,!--no-noise", args->options.noise,
                   "Apply the Kinect-like depth noise model (default) or write exact depth");
     cmd->callback([args] { runSample(*args); });

@@ -6,6 +6,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <csignal>
 #include <cstdio>
 
 int main(int argc, char** argv)
@@ -31,6 +32,9 @@ int main(int argc, char** argv)
     // Messages (progress, warnings) go to stderr, so stdout carries only results.
     spdlog::set_default_logger(spdlog::stderr_color_mt("vdbpaint"));
     spdlog::set_pattern("%^%l%$: %v");
+    // Past a file-size limit (ulimit -f) a write then fails with a clear error naming the file,
+    // instead of the process being killed by SIGXFSZ.
+    std::signal(SIGXFSZ, SIG_IGN);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -30,6 +30,10 @@ void commitTemporary(const std::filesystem::path& tmp, const std::filesystem::pa
 void writeFileAtomically(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write)
 {
     const std::filesystem::path tmp = temporaryPathFor(file);
+    const auto discard = [&tmp] {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+    };
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
         if (!out) throw InputError(fmt::format("{}: cannot create file", file.string()));
@@ -37,16 +41,15 @@ void writeFileAtomically(const std::filesystem::path& file, const std::function<
             write(out);
         } catch (...) {
             out.close();
-            std::error_code ec;
-            std::filesystem::remove(tmp, ec);
+            discard();
             throw;
         }
+        // A full disk or a file-size limit shows as a failed write, flush or close.
         out.flush();
-        if (!out) {
-            out.close();
-            std::error_code ec;
-            std::filesystem::remove(tmp, ec);
-            throw InputError(fmt::format("{}: write failed (disk full?)", file.string()));
+        out.close();
+        if (out.fail()) {
+            discard();
+            throw InputError(fmt::format("{}: write failed (disk full?); the previous file is kept", file.string()));
         }
     }
     commitTemporary(tmp, file);

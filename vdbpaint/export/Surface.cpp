@@ -1,7 +1,7 @@
 #include "vdbpaint/export/Surface.h"
 
-#include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Palette.h"
 
 #include <fmt/format.h>
 #include <openvdb/tools/ChangeBackground.h>
@@ -16,8 +16,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cstring>
-#include <fstream>
 
 namespace vdbpaint {
 
@@ -142,48 +140,15 @@ TriangleMesh extractTriangleMesh(const Scene& scene, bool withColor)
     return mesh;
 }
 
-void writePly(const std::filesystem::path& file, const TriangleMesh& mesh)
+void colorVerticesByLabel(TriangleMesh& mesh, const ClassTable& classes)
 {
-    const bool hasColor = mesh.colors.size() == mesh.points.size() && !mesh.points.empty();
-    const bool hasLabel = mesh.labels.size() == mesh.points.size() && !mesh.points.empty();
-    writeFileAtomically(file, [&](std::ostream& out) {
-        out << "ply\nformat binary_little_endian 1.0\ncomment creator " << versionString() << "\n";
-        out << "element vertex " << mesh.points.size() << "\n";
-        out << "property float x\nproperty float y\nproperty float z\n";
-        if (hasColor) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-        if (hasLabel) out << "property int label\nproperty float scalar_label\n";
-        out << "element face " << mesh.triangles.size() << "\n";
-        out << "property list uchar int vertex_indices\nend_header\n";
-        std::vector<char> buf;
-        const size_t vsize = 12 + (hasColor ? 3 : 0) + (hasLabel ? 8 : 0);
-        buf.resize(vsize * mesh.points.size());
-        char* p = buf.data();
-        for (size_t i = 0; i < mesh.points.size(); ++i) {
-            std::memcpy(p, mesh.points[i].asPointer(), 12);
-            p += 12;
-            if (hasColor) {
-                std::memcpy(p, mesh.colors[i].data(), 3);
-                p += 3;
-            }
-            if (hasLabel) {
-                const int32_t l = mesh.labels[i];
-                const float s = static_cast<float>(l);
-                std::memcpy(p, &l, 4);
-                std::memcpy(p + 4, &s, 4);
-                p += 8;
-            }
-        }
-        out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-        buf.resize(13 * mesh.triangles.size());
-        p = buf.data();
-        for (const auto& t : mesh.triangles) {
-            *p++ = 3;
-            const int32_t idx[3] = {static_cast<int32_t>(t[0]), static_cast<int32_t>(t[1]), static_cast<int32_t>(t[2])};
-            std::memcpy(p, idx, 12);
-            p += 12;
-        }
-        out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-    });
+    if (mesh.labels.size() != mesh.points.size() || mesh.points.empty())
+        throw InputError("the scene has no label grid to colour the mesh by (run label or predict first)");
+    mesh.colors.resize(mesh.points.size());
+    for (size_t i = 0; i < mesh.points.size(); ++i) {
+        const ClassInfo* info = classes.find(mesh.labels[i]);
+        mesh.colors[i] = info ? info->color : defaultClassColor(mesh.labels[i]);
+    }
 }
 
 } // namespace vdbpaint

@@ -57,20 +57,19 @@ double SequenceFusionReport::medianIntegrationMs() const
 }
 
 SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRange& range, TsdfIntegrator& integrator,
-                                  bool strict, const FusionProgress& progress)
+                                  bool strict, const FusionProgress& progress, const FrameObserver& observe)
 {
     const std::vector<size_t> frames = range.indices(sequence.size());
     if (frames.empty())
         throw InputError(fmt::format("--frames selects no frames (the sequence has {})", sequence.size()));
     SequenceFusionReport report;
     // Each frame is read (its images decoded side by side), then integrated, with nothing else
-    // running: as ../shared/tools/o3d_fuse.py times Open3D. A reader thread decoding the next
-    // frame meanwhile made the whole run about 8 % shorter on 2 cores, but took a core from the
-    // integration, whose median then measured the contention (14-16 ms instead of 12-13).
+    // running, so integrationMs times the integration alone (docs/performance.md, fusion).
     for (size_t n = 0; n < frames.size(); ++n) {
         double ms = -1.0;
         try {
             const RgbdFrame frame = sequence.read(frames[n]);
+            if (observe) observe(frame);
             const auto t0 = std::chrono::steady_clock::now();
             const IntegrationStats stats = integrator.integrate(frame);
             ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

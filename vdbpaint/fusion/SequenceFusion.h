@@ -41,8 +41,11 @@ struct SequenceFusionReport {
 
 /// Called after each frame: (frames done, frames total, integration ms of this frame or -1 if skipped).
 using FusionProgress = std::function<void(size_t, size_t, double)>;
+/// Called with each frame before it is integrated (e.g. to fuse its label images); a FrameError it
+/// throws skips the frame like a damaged image.
+using FrameObserver = std::function<void(const RgbdFrame&)>;
 
 SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRange& range, TsdfIntegrator& integrator,
-                                  bool strict, const FusionProgress& progress = {});
+                                  bool strict, const FusionProgress& progress = {}, const FrameObserver& observe = {});
 
 } // namespace vdbpaint

@@ -160,6 +160,17 @@ cv::Mat readColorImage(const std::filesystem::path& file)
     return rgb;
 }
 
+cv::Mat readLabelImage(const std::filesystem::path& file)
+{
+    const cv::Mat raw = internal::readImage(file, cv::IMREAD_UNCHANGED);
+    if (raw.channels() != 1 || (raw.depth() != CV_16U && raw.depth() != CV_8U))
+        throw FrameError(fmt::format("{}: expected an 8- or 16-bit single-channel label image, got {}", file.string(),
+                                     internal::describeMatType(raw)));
+    cv::Mat ids;
+    raw.convertTo(ids, CV_16UC1);
+    return ids;
+}
+
 void writeDepthExr(const std::filesystem::path& file, const cv::Mat& depthMetres)
 {
     const std::string path = file.string();

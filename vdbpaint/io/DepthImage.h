@@ -25,6 +25,12 @@ cv::Mat readDepthImage(const std::filesystem::path& file, double pngScale);
 /// @throw FrameError whose message starts with the file's path when it is missing or damaged.
 cv::Mat readColorImage(const std::filesystem::path& file);
 
+/// Reads a per-pixel id image (class or instance ids, 0 = none), as `vdbpaint sample` writes
+/// them: an 8- or 16-bit single-channel PNG, returned as CV_16UC1.
+/// @throw FrameError whose message starts with the file's path when it is missing, damaged or
+///        has several channels.
+cv::Mat readLabelImage(const std::filesystem::path& file);
+
 /// Writes a CV_32FC1 depth image (metres) as a ZIP-compressed (lossless) OpenEXR file with one
 /// FLOAT channel "Z"; readDepthImage reads it back exactly (apart from invalid values -> 0).
 /// @throw InputError naming the file for a wrong image type or when the file cannot be written.

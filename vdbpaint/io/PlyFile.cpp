@@ -1,5 +1,6 @@
 #include "vdbpaint/io/PlyFile.h"
 
+#include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
 
 #include <fmt/format.h>
@@ -15,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace vdbpaint {
 
@@ -464,6 +466,71 @@ ScanData readPly(const std::filesystem::path& file)
     case Format::BinaryBigEndian: return parseWith<BinaryReader<kLittleHost>>(bytes, h, source);
     }
     return {};
+}
+
+
+namespace {
+
+void writePlyHeader(std::ostream& out, const TriangleMesh& mesh, bool hasColor, bool hasLabel, std::string_view creator)
+{
+    out << "ply\nformat binary_little_endian 1.0\n";
+    if (!creator.empty()) out << "comment creator " << creator << "\n";
+    out << "element vertex " << mesh.points.size() << "\n";
+    out << "property float x\nproperty float y\nproperty float z\n";
+    if (hasColor) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+    if (hasLabel) out << "property int label\nproperty float scalar_label\n";
+    out << "element face " << mesh.triangles.size() << "\n";
+    out << "property list uchar int vertex_indices\nend_header\n";
+}
+
+void writePlyVertices(std::ostream& out, const TriangleMesh& mesh, bool hasColor, bool hasLabel)
+{
+    const size_t vertexBytes = 12 + (hasColor ? 3 : 0) + (hasLabel ? 8 : 0);
+    std::vector<char> buf(vertexBytes * mesh.points.size());
+    char* p = buf.data();
+    for (size_t i = 0; i < mesh.points.size(); ++i) {
+        std::memcpy(p, mesh.points[i].asPointer(), 12);
+        p += 12;
+        if (hasColor) {
+            std::memcpy(p, mesh.colors[i].data(), 3);
+            p += 3;
+        }
+        if (hasLabel) {
+            const int32_t label = mesh.labels[i];
+            const float scalar = static_cast<float>(label);
+            std::memcpy(p, &label, 4);
+            std::memcpy(p + 4, &scalar, 4);
+            p += 8;
+        }
+    }
+    out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+}
+
+void writePlyFaces(std::ostream& out, const TriangleMesh& mesh)
+{
+    std::vector<char> buf(13 * mesh.triangles.size());
+    char* p = buf.data();
+    for (const openvdb::Vec3I& t : mesh.triangles) {
+        *p++ = 3;
+        const int32_t idx[3] = {static_cast<int32_t>(t[0]), static_cast<int32_t>(t[1]), static_cast<int32_t>(t[2])};
+        std::memcpy(p, idx, 12);
+        p += 12;
+    }
+    out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+}
+
+} // namespace
+
+void writePly(const std::filesystem::path& file, const TriangleMesh& mesh, std::string_view creator)
+{
+    static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the PLY writer writes the host's bytes as little-endian");
+    const bool hasColor = mesh.colors.size() == mesh.points.size() && !mesh.points.empty();
+    const bool hasLabel = mesh.labels.size() == mesh.points.size() && !mesh.points.empty();
+    writeFileAtomically(file, [&](std::ostream& out) {
+        writePlyHeader(out, mesh, hasColor, hasLabel, creator);
+        writePlyVertices(out, mesh, hasColor, hasLabel);
+        writePlyFaces(out, mesh);
+    });
 }
 
 } // namespace vdbpaint

@@ -1,9 +1,10 @@
 #pragma once
 /// @file PlyFile.h
-/// @brief Reading scans (point clouds and triangle meshes) from PLY files.
+/// @brief PLY files: reading scans (point clouds and triangle meshes), writing triangle meshes.
 ///
 /// @code
 /// ScanData scan = readPly("scene0000_00.labels.ply");   // throws InputError naming the file
+/// writePly("mesh.ply", extractTriangleMesh(scene));      // export/Surface.h
 /// @endcode
 ///
 /// All three encodings (ascii, binary_little_endian, binary_big_endian) and every scalar type
@@ -14,13 +15,16 @@
 /// maximum (uchar: 255), float colours are taken as 0..1 (clamped). Labels and instances of float
 /// type are rounded.
 ///
-/// Hand-written: no Debian package offers a maintained C++ PLY reader (tinyply and happly are not
-/// packaged), and the project's PLY writer is hand-written for the same reason.
+/// Hand-written: no Debian package offers a maintained C++ PLY library (tinyply and happly are
+/// not packaged).
 
 #include <Eigen/Core>
+#include <openvdb/Types.h>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <string_view>
 #include <vector>
 
 namespace vdbpaint {
@@ -40,5 +44,19 @@ struct ScanData {
 /// line (its number is given), an unsupported format, truncated data ("expected N vertices, file
 /// ends after M"), a non-finite coordinate, or a face index out of range.
 ScanData readPly(const std::filesystem::path& file);
+
+/// A triangle mesh with optional per-vertex colour and class labels.
+struct TriangleMesh {
+    std::vector<openvdb::Vec3s> points;         ///< world coordinates, metres
+    std::vector<openvdb::Vec3I> triangles;      ///< counter-clockwise seen from outside
+    std::vector<std::array<uint8_t, 3>> colors; ///< per vertex RGB, empty if no colour
+    std::vector<int32_t> labels;                ///< per vertex class id, empty if no labels
+};
+
+/// Writes a binary little-endian PLY (vertex x y z float, red green blue uchar, label int and
+/// scalar_label float when labelled; face list uchar int vertex_indices) through a temporary file
+/// and a rename; readPly() reads it back. @a creator, if not empty, goes into a comment line.
+/// @throw InputError naming the file on failure (the previous file is kept).
+void writePly(const std::filesystem::path& file, const TriangleMesh& mesh, std::string_view creator = {});
 
 } // namespace vdbpaint

@@ -740,15 +740,18 @@ RenderedFrame SyntheticScene::render(const Intrinsics& intrinsics, const Pose& c
     return frame;
 }
 
-std::vector<Pose> SyntheticScene::cameraPath(int frames) const
+std::vector<Pose> SyntheticScene::cameraPath(int frames, const OrbitChange& change) const
 {
     const OrbitPath& path = mData->path;
+    const double radius = path.radius * change.radiusScale;
+    const double height = path.height + change.heightOffset;
+    const double phase = change.phaseDegrees * M_PI / 180.0;
     std::vector<Pose> poses;
     for (int i = 0; i < frames; ++i) {
         const double angle = 2.0 * M_PI * i / frames;
-        const Eigen::Vector3d eye(path.center.x() + path.radius * std::cos(angle),
-                                  path.center.y() + path.radius * std::sin(angle),
-                                  path.height + path.heightVariation * std::sin(2.0 * angle));
+        const Eigen::Vector3d eye(path.center.x() + radius * std::cos(angle + phase),
+                                  path.center.y() + radius * std::sin(angle + phase),
+                                  height + path.heightVariation * std::sin(2.0 * angle));
         poses.push_back(lookAt(eye, path.target));
     }
     return poses;
@@ -780,6 +783,10 @@ void checkOptions(const SampleOptions& opts)
         throw InputError(fmt::format("sample: the frame count must be in 1..1000000, got {}", opts.frames));
     if (opts.width < 1 || opts.height < 1 || opts.width > 16384 || opts.height > 16384)
         throw InputError(fmt::format("sample: the image size must be in 1..16384 pixels, got {}x{}", opts.width, opts.height));
+    const OrbitChange& o = opts.orbit;
+    if (!(o.radiusScale > 0.0 && o.radiusScale <= 100.0) || !std::isfinite(o.heightOffset) || !std::isfinite(o.phaseDegrees))
+        throw InputError(fmt::format("sample: the orbit change must be finite with a radius scale in (0, 100], got {}, {}, {}",
+                                     o.radiusScale, o.heightOffset, o.phaseDegrees));
 }
 
 RenderedFrame renderFrame(const SyntheticScene& scene, const SampleOptions& opts, const Pose& pose, int index)
@@ -797,7 +804,7 @@ RenderedFrame renderSampleFrame(const SyntheticScene& scene, const SampleOptions
     checkOptions(opts);
     if (index < 0 || index >= opts.frames)
         throw InputError(fmt::format("sample: frame {} is outside 0..{}", index, opts.frames - 1));
-    return renderFrame(scene, opts, scene.cameraPath(opts.frames)[size_t(index)], index);
+    return renderFrame(scene, opts, scene.cameraPath(opts.frames, opts.orbit)[size_t(index)], index);
 }
 
 void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::path& dir, const SampleOptions& opts,
@@ -815,7 +822,7 @@ void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::pat
                   fmt::format("{:.9g} 0 {:.9g}\n0 {:.9g} {:.9g}\n0 0 1\n", intrinsics.fx, intrinsics.cx, intrinsics.fy, intrinsics.cy));
     writeTextFile(dir / "classes.txt", formatClassTable(scene.classes()));
 
-    const std::vector<Pose> poses = scene.cameraPath(opts.frames);
+    const std::vector<Pose> poses = scene.cameraPath(opts.frames, opts.orbit);
     std::mutex progressMutex;
     int framesDone = 0;
     tbb::parallel_for(0, opts.frames, [&](int i) {

@@ -59,11 +59,20 @@ struct ClassInfo {
     std::array<uint8_t, 3> rgb{}; ///< display colour for label images
 };
 
+/// A change of the scene's "camera_path" orbit, for a second rendering of the same scene from
+/// other viewpoints.
+struct OrbitChange {
+    double radiusScale = 1.0;  ///< orbit radius factor, > 0
+    double heightOffset = 0.0; ///< added to the camera height, metres
+    double phaseDegrees = 0.0; ///< angle of the first frame on the orbit, degrees
+};
+
 struct SampleOptions {
     int frames = 60;
     int width = 320, height = 240;
     uint64_t seed = 1; ///< noise seed; each frame draws from its own generator seeded by (seed, frame)
     bool noise = true; ///< apply the Kinect-like depth noise model (else depth is exact)
+    OrbitChange orbit; ///< the camera path: the scene's orbit, changed by this
 };
 
 /// One rendered view. All images have the intrinsics' size.
@@ -109,8 +118,8 @@ public:
                          std::mt19937_64& rng) const;
 
     /// @a frames poses (camera-to-world) on one orbit around the scene's "camera_path" centre,
-    /// looking at its target, with a gentle height wave.
-    std::vector<Pose> cameraPath(int frames) const;
+    /// looking at its target, with a gentle height wave; @a change scales, lifts or turns the orbit.
+    std::vector<Pose> cameraPath(int frames, const OrbitChange& change = {}) const;
 
     /// The class table, sorted by id, including 0 = background.
     const std::vector<ClassInfo>& classes() const;

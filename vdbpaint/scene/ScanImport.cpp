@@ -1,6 +1,7 @@
 #include "vdbpaint/scene/ScanImport.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/scene/LabelVotes.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -501,38 +502,14 @@ openvdb::Int32Grid::Ptr voteGrid(const std::vector<SurfaceSample>& samples, int3
                                  const Scene& scene, const std::string& name)
 {
     if (!present) return nullptr;
-    struct Vote {
-        openvdb::Coord ijk;
-        int32_t id;
-        bool operator<(const Vote& o) const { return ijk < o.ijk || (ijk == o.ijk && id < o.id); }
-    };
-    std::vector<Vote> votes;
+    std::vector<LabelVote> votes;
     const openvdb::math::Transform& xform = *scene.transform();
     for (const SurfaceSample& s : samples)
         if (s.*id > 0) {
             const openvdb::Vec3d p(s.position.x(), s.position.y(), s.position.z());
             votes.push_back({xform.worldToIndexCellCentered(p), s.*id});
         }
-    tbb::parallel_sort(votes.begin(), votes.end());
-    openvdb::Int32Grid::Ptr grid = scene.createLabelGrid(name);
-    openvdb::Int32Grid::Accessor acc = grid->getAccessor();
-    for (size_t i = 0; i < votes.size();) {
-        // Runs of one id inside the run of one voxel, ids ascending: the first longest run wins.
-        int32_t best = 0;
-        size_t bestCount = 0, j = i;
-        while (j < votes.size() && votes[j].ijk == votes[i].ijk) {
-            size_t k = j;
-            while (k < votes.size() && votes[k].ijk == votes[j].ijk && votes[k].id == votes[j].id) ++k;
-            if (k - j > bestCount) {
-                bestCount = k - j;
-                best = votes[j].id;
-            }
-            j = k;
-        }
-        acc.setValueOn(votes[i].ijk, best);
-        i = j;
-    }
-    return grid;
+    return majorityVoteGrid(votes, scene.transform(), name);
 }
 
 void validate(const ScanData& scan, const ImportParams& p)

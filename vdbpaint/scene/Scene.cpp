@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <openvdb/tools/ValueTransformer.h>
 
+#include <openvdb/io/Archive.h>
 #include <openvdb/io/Stream.h>
 
 #include <fstream>
@@ -58,28 +59,41 @@ openvdb::Int32Grid::Ptr Scene::createLabelGrid(const std::string& name) const
     return grid;
 }
 
+namespace {
+
+/// openvdb::io::File::write never checks its stream, so a full disk would go unnoticed. This
+/// archive writes the same seekable file format into a stream the caller checks.
+class CheckedVdbArchive : public openvdb::io::Archive {
+public:
+    void writeTo(std::ostream& out, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta) const
+    {
+        Archive::write(out, grids, /*seekable=*/true, meta);
+    }
+};
+
+uint32_t compressionFlags(const std::string& compression)
+{
+    if (compression == "blosc") return openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
+    if (compression == "zip") return openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK;
+    if (compression == "none") return openvdb::io::COMPRESS_NONE;
+    throw InputError(fmt::format("unknown compression '{}' (use blosc, zip or none)", compression));
+}
+
+} // namespace
+
 void writeVdbAtomically(const std::filesystem::path& file, const openvdb::GridPtrVec& grids,
                         const openvdb::MetaMap& meta, const std::string& compression)
 {
     initializeOpenVdb();
-    uint32_t flags = 0;
-    if (compression == "blosc") flags = openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
-    else if (compression == "zip") flags = openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK;
-    else if (compression == "none") flags = openvdb::io::COMPRESS_NONE;
-    else throw InputError(fmt::format("unknown compression '{}' (use blosc, zip or none)", compression));
-
-    const std::filesystem::path tmp = temporaryPathFor(file);
-    try {
-        openvdb::io::File out(tmp.string());
-        out.setCompression(flags);
-        out.write(grids, meta);
-        out.close();
-    } catch (const std::exception& e) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw InputError(fmt::format("{}: cannot write: {}", file.string(), e.what()));
-    }
-    commitTemporary(tmp, file);
+    CheckedVdbArchive archive;
+    archive.setCompression(compressionFlags(compression));
+    writeFileAtomically(file, [&](std::ostream& out) {
+        try {
+            archive.writeTo(out, grids, meta);
+        } catch (const openvdb::Exception& e) {
+            throw InputError(fmt::format("{}: cannot write: {}", file.string(), e.what()));
+        }
+    });
 }
 
 openvdb::GridPtrVecPtr readVdb(const std::filesystem::path& file, openvdb::MetaMap::Ptr* meta)
