@@ -22,16 +22,14 @@ for arg in "$@"; do
 done
 
 start=$SECONDS
-if [ "$VIEWER" -eq 1 ]; then
-  install_missing_packages "${CLI_PACKAGES[@]}" "${VIEWER_PACKAGES[@]}"
-  echo "building the CLI and the viewer (Release, $BUILD_DIR) ..."
-  build_cli viewer
-else
-  install_missing_packages "${CLI_PACKAGES[@]}"
-  echo "building the CLI (Release, $BUILD_DIR) ..."
-  build_cli
-fi
-echo "built in $((SECONDS - start)) s"
+packages=("${CLI_PACKAGES[@]}")
+[ "$VIEWER" -eq 1 ] && packages+=("${VIEWER_PACKAGES[@]}")
+install_missing_packages "${packages[@]}"
+echo "packages ready in $((SECONDS - start)) s"
+built=$SECONDS
+echo "building the CLI$([ "$VIEWER" -eq 1 ] && echo " and the viewer") (Release, $BUILD_DIR) ..."
+build_cli $([ "$VIEWER" -eq 1 ] && echo viewer)
+echo "built in $((SECONDS - built)) s"
 
 "$ROOT/python_free_scripts/main-job.sh" "$BUILD_DIR/bin/vdbpaint" "$OUT"
 echo "run.sh: $((SECONDS - start)) s in all"

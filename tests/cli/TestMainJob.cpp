@@ -31,7 +31,8 @@ double overallAccuracy(const std::string& out, const std::string& what)
 std::set<int32_t> labelsOfGrid(const fs::path& file, const std::string& name)
 {
     std::set<int32_t> ids;
-    for (const openvdb::GridBase::Ptr& g : *readVdb(file))
+    const openvdb::GridPtrVecPtr grids = readVdb(file);
+    for (const openvdb::GridBase::Ptr& g : *grids)
         if (g->getName() == name)
             for (auto it = openvdb::gridPtrCast<openvdb::Int32Grid>(g)->cbeginValueOn(); it; ++it) ids.insert(*it);
     return ids;
@@ -40,7 +41,8 @@ std::set<int32_t> labelsOfGrid(const fs::path& file, const std::string& name)
 size_t gridsNamed(const fs::path& file, const std::string& prefix)
 {
     size_t n = 0;
-    for (const openvdb::GridBase::Ptr& g : *readVdb(file)) n += g->getName().rfind(prefix, 0) == 0;
+    const openvdb::GridPtrVecPtr grids = readVdb(file);
+    for (const openvdb::GridBase::Ptr& g : *grids) n += g->getName().rfind(prefix, 0) == 0;
     return n;
 }
 

@@ -26,12 +26,7 @@ Intrinsics parseIntrinsics(const std::string& text, const std::string& what)
         throw InputError(fmt::format("{}: expected exactly four numbers fx,fy,cx,cy, got '{}'", what, text));
     if (v[0] <= 0 || v[1] <= 0)
         throw InputError(fmt::format("{}: focal lengths must be positive, got '{}'", what, text));
-    Intrinsics k;
-    k.fx = v[0];
-    k.fy = v[1];
-    k.cx = v[2];
-    k.cy = v[3];
-    return k;
+    return Intrinsics{v[0], v[1], v[2], v[3]};
 }
 
 Intrinsics cameraPreset(const std::string& name)

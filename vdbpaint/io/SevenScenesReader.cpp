@@ -54,12 +54,7 @@ Intrinsics readIntrinsicsFile(const fs::path& file)
     }
     if (!(k[0] > 0 && k[4] > 0))
         throw InputError(fmt::format("{}: focal lengths must be positive, got fx={} fy={}", file.string(), k[0], k[4]));
-    Intrinsics intrinsics;
-    intrinsics.fx = k[0];
-    intrinsics.fy = k[4];
-    intrinsics.cx = k[2];
-    intrinsics.cy = k[5];
-    return intrinsics;
+    return Intrinsics{k[0], k[4], k[2], k[5]};
 }
 
 class SevenScenesReader final : public SequenceReader {
