@@ -2,11 +2,11 @@
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/io/ImageFile.h"
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -566,24 +566,6 @@ std::filesystem::path frameFile(const std::filesystem::path& dir, int index, con
     return dir / fmt::format("frame-{:06d}.{}", index, suffix);
 }
 
-void writeImage(const std::filesystem::path& file, const cv::Mat& image)
-{
-    const std::filesystem::path tmp = temporaryPathFor(file);
-    bool ok = false;
-    std::string reason = "cannot write image";
-    try {
-        ok = cv::imwrite(tmp.string(), image);
-    } catch (const cv::Exception& e) {
-        reason = e.what();
-    }
-    if (!ok) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw InputError(fmt::format("{}: {}", file.string(), reason));
-    }
-    commitTemporary(tmp, file);
-}
-
 void writeTextFile(const std::filesystem::path& file, const std::string& text)
 {
     writeFileAtomically(file, [&](std::ostream& out) { out << text; });
@@ -822,10 +804,10 @@ void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::pat
         const RenderedFrame frame = renderFrame(scene, opts, poses[size_t(i)], i);
         cv::Mat bgr;
         cv::cvtColor(frame.color, bgr, cv::COLOR_RGB2BGR);
-        writeImage(frameFile(dir, i, "color.png"), bgr);
-        writeImage(frameFile(dir, i, "depth.png"), depthToMillimetres(frame.depth));
-        writeImage(frameFile(dir, i, "label.png"), frame.label);
-        writeImage(frameFile(dir, i, "instance.png"), frame.instance);
+        writeImageFile(frameFile(dir, i, "color.png"), bgr);
+        writeImageFile(frameFile(dir, i, "depth.png"), depthToMillimetres(frame.depth));
+        writeImageFile(frameFile(dir, i, "label.png"), frame.label);
+        writeImageFile(frameFile(dir, i, "instance.png"), frame.instance);
         writeTextFile(frameFile(dir, i, "pose.txt"), poseText(poses[size_t(i)]));
         if (progress) {
             const std::lock_guard<std::mutex> lock(progressMutex);
