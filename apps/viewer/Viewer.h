@@ -3,6 +3,13 @@
 // (SurfaceView) and shown as the window's background image; the brush ring, the sensor frustum,
 // the legend and the status lines are VTK props drawn over it. Mouse, keys and scripted events
 // all enter through the interactor style, so a scripted paint takes the same path as a real one.
+//
+// The class's parts live in one file each: Viewer.cpp (the session: opening, painting, saving,
+// the main loop), ViewerWindow.cpp (the window, the camera and the drawing), KeyMap.cpp (the keys),
+// ScriptPlayer.cpp (scripted events); SequencePlayer fuses a sequence while it plays.
+#include "viewer/KeyMap.h"
+#include "viewer/SequencePlayer.h"
+
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
 #include "vdbpaint/render/SurfaceView.h"
@@ -34,6 +41,7 @@ class vtkTextActor;
 namespace vdbpaint::viewer {
 
 using Clock = std::chrono::steady_clock;
+inline double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 struct ViewerOptions {
     std::filesystem::path scene;      ///< volume to open (empty with a sequence)
@@ -67,8 +75,11 @@ public:
     ~Viewer();
 
     /// Opens the window and runs until the user quits. Returns the exit status.
+    /// @throw InputError when a save failed and its strokes were never saved (they are kept in a
+    /// fallback file the message names).
     int runInteractive();
     /// Replays @a events, then saves to options.save when it is set. Returns the exit status.
+    /// @throw InputError as runInteractive does.
     int runScript(const std::vector<ScriptEvent>& events);
     const ViewerStats& stats() const { return mStats; }
 
@@ -86,6 +97,8 @@ public:
     void frame();
     /// The window asks to close (window manager, q, Escape).
     void requestQuit();
+    /// Whether the camera has been still long enough for the full-resolution view and mean-field.
+    bool cameraSettled() const;
 
 private:
     struct Drag {
@@ -93,41 +106,72 @@ private:
         std::optional<Eigen::Vector3d> last;
         std::vector<Eigen::Vector2d> polygon; ///< lasso, image pixels
     };
+    // The session (Viewer.cpp).
     void buildScene();
+    void openSequence();
+    void warnOfNewerAutosave();
+    void paintSegment(int x, int y);
+    void stepSequence();
+    bool save(bool autosave); ///< false (with a message) when the volume could not be written
+    std::filesystem::path keepUnsaved(); ///< after a failed save: the file that now holds the strokes
+    /// When the last save of the volume failed: keeps its unsaved strokes (keepUnsaved) and throws
+    /// InputError naming the file that failed and the one that holds them.
+    void reportFailedSave();
+    void exportDcc();
+    void message(const std::string& text);
+    void selectClass(int id);
+
+    // The keys (KeyMap.cpp).
+    static const std::vector<KeyBinding>& keyMap();
+    void typeClassName(const std::string& keysym, char character);
+    void answerQuit(const std::string& keysym);
+    void chooseClassByKey(int digit, bool hide);
+    void nextClass(int step);
+    void cycleDisplay();
+
+    // Scripted events (ScriptPlayer.cpp).
+    void runEvent(const ScriptEvent& e);
+    void scriptDrag(const ScriptEvent& e, bool right);
+    void scriptKey(const ScriptEvent& e);
+    void scriptType(const ScriptEvent& e);
+    void scriptWait(double ms);
+
+    // The window, the camera and the drawing (ViewerWindow.cpp).
     void buildWindow();
+    void buildImageLayers();
+    void buildLineActors();
+    void buildText();
+    void connectInteractor();
     void resetCamera();
     void setCameraPose(const Pose& cameraToWorld, double verticalFovDegrees);
     Intrinsics viewIntrinsics() const;
     Pose viewPose() const;
+    RayCastOptions rayRange(const Pose& pose) const;
+    void updateBounds();
     void refreshView(int scale);
+    void takePendingView(bool wait);
+    void startPendingView(const Intrinsics& k);
     void updateImage();
     void updateBrushRing(const std::optional<Eigen::Vector3d>& at);
     void updateFrustum();
     void updateInset();
+    void updateLasso();
     void updateText();
+    std::string statusText() const;
+    void updateLegend();
     void render();
-    void paintSegment(int x, int y);
-    void stepSequence();
-    void save(bool autosave);
-    void exportDcc();
     void screenshot(const std::filesystem::path& file);
-    void message(const std::string& text);
-    void selectClass(int id);
-    void runEvent(const ScriptEvent& e);
     Eigen::Vector2d imagePixel(int x, int y) const; ///< VTK display -> image pixel (y down)
     std::pair<int, int> displayPixel(const Eigen::Vector2d& p) const;
 
     ViewerOptions mOptions;
     std::unique_ptr<PaintSession> mSession;
     std::unique_ptr<SurfaceView> mView;
-    /// The full-resolution view, ray-cast on a worker thread once the camera stops (a second
-    /// on a room): the window stays responsive meanwhile.
+    /// The full-resolution view, ray-cast on a worker thread once the camera stops: the window
+    /// stays responsive meanwhile.
     std::future<std::unique_ptr<SurfaceView>> mPendingView;
-    void takePendingView(bool wait);
-    RayCastOptions rayRange(const Pose& pose) const;
     bool mViewStale = true, mImageStale = true;
     Eigen::Vector3d mBoundsMin = Eigen::Vector3d::Zero(), mBoundsMax = Eigen::Vector3d::Zero(); ///< of the scene, world
-    void updateBounds();
     Clock::time_point mLastCameraChange;
     std::atomic<double> mNsPerRay{200.0}; ///< measured ray-cast cost, to size the level of detail
     DisplayMode mDisplay = DisplayMode::Blend;
@@ -148,14 +192,11 @@ private:
     ViewerStats mStats;
     bool mShowHelp = false;
     bool mSaveAtExit = false; ///< scripted runs save only where --save says
+    std::optional<std::string> mSaveError; ///< why the last save of the volume failed, until one succeeds
 
     // Sequence replay.
-    std::unique_ptr<SequenceReader> mSequence;
-    std::unique_ptr<TsdfIntegrator> mIntegrator;
-    std::vector<size_t> mFrames;
-    size_t mNextFrame = 0;
+    std::unique_ptr<SequencePlayer> mSequence;
     bool mPlaying = false, mFollow = true;
-    std::optional<RgbdFrame> mLastInput;
 
     // VTK.
     vtkSmartPointer<vtkRenderWindow> mWindow;
@@ -165,7 +206,6 @@ private:
     vtkSmartPointer<vtkActor2D> mImageActor, mInsetActor;
     vtkSmartPointer<vtkPolyData> mRing, mFrustum, mLasso;
     vtkSmartPointer<vtkActor2D> mLassoActor;
-    void updateLasso();
     vtkSmartPointer<vtkActor> mRingActor, mFrustumActor;
     vtkSmartPointer<vtkTextActor> mStatus, mHelp;
     std::vector<vtkSmartPointer<vtkTextActor>> mLegend;

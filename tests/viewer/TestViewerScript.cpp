@@ -136,7 +136,7 @@ TEST(ViewerScript, ALassoEnclosesWhatItSurrounds)
     TempDir dir;
     // A lasso of class 1 around most of the red half (x < 0, the left of the image), then
     // mean-field. (Where a lone class spreads beyond it depends on how long mean-field runs.)
-    // The wait leaves mean-field time to settle (3 s: a sanitizer build on a loaded machine needed more than 0.5 s).
+    // The wait leaves mean-field time to settle, with room for slow (sanitizer) builds.
     const CliResult r = runOnSlab(dir.path, "class 1\nlasso 20 20 140 20 140 220 20 220\nwait 3000\n", "--save enclosed.vdb");
     ASSERT_EQ(r.rc, 0) << r.out;
     EXPECT_NE(r.out.find("enclosed"), std::string::npos) << r.out;
@@ -199,4 +199,33 @@ TEST(ViewerScript, TwoDragsOnScanNetShowLabelColoursAndSaveTheUserLabels)
     std::set<int> classes;
     for (auto it = painted.userLabel->cbeginValueOn(); it; ++it) classes.insert(*it);
     EXPECT_EQ(classes, (std::set<int>{2, 4}));
+}
+
+TEST(ViewerScript, AFailedSaveExitsNonZeroAndKeepsTheStrokesBesideTheVolume)
+{
+    TempDir dir;
+    const CliResult r = runOnSlab(dir.path, "class 1\npaint 200 120\nwait 100\n", "--save missing/painted.vdb");
+    EXPECT_EQ(r.rc, 1) << r.out;
+    EXPECT_NE(r.out.find("missing/painted.vdb"), std::string::npos) << r.out;
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "missing"));
+    // The save target's folder is missing, so the strokes go beside the volume, and the message says where.
+    EXPECT_NE(r.out.find("slab.autosave.vdb"), std::string::npos) << r.out;
+    const Scene kept = Scene::load(dir.path / "slab.autosave.vdb");
+    ASSERT_TRUE(kept.userLabel);
+    EXPECT_GT(kept.userLabel->activeVoxelCount(), 0u);
+    const Scene original = Scene::load(dir.path / "slab.vdb");
+    EXPECT_FALSE(original.userLabel && original.userLabel->activeVoxelCount() > 0);
+}
+
+TEST(ViewerScript, AFailedSaveAtTheQuitPromptKeepsTheWindowOpen)
+{
+    TempDir dir;
+    // y at the prompt cannot save: the viewer stays open (Escape and Ctrl+S still reach it, and
+    // fail to save again); at the end the strokes are kept.
+    const CliResult r = runOnSlab(dir.path, "class 1\npaint 200 120\nkey q\nkey y\nkey Escape\nkey ctrl+s\n", "--save missing/painted.vdb");
+    EXPECT_EQ(r.rc, 1) << r.out;
+    const size_t first = r.out.find("could not save missing/painted.vdb");
+    ASSERT_NE(first, std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("could not save missing/painted.vdb", first + 1), std::string::npos) << "the viewer went on after the prompt: " << r.out;
+    EXPECT_TRUE(std::filesystem::exists(dir.path / "slab.autosave.vdb")) << r.out;
 }
