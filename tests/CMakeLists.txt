@@ -1,5 +1,9 @@
 include(GoogleTest)
 file(GLOB_RECURSE VDBPAINT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT VDBPAINT_BUILD_VIEWER)
+  # The viewer tests drive the vdbpaint-viewer executable: without it there is nothing to run.
+  list(FILTER VDBPAINT_TEST_SOURCES EXCLUDE REGEX "/viewer/[^/]*\\.cpp$")
+endif()
 add_executable(vdbpaint_tests ${VDBPAINT_TEST_SOURCES})
 target_link_libraries(vdbpaint_tests PRIVATE vdbpaint GTest::gtest GTest::gtest_main)
 target_compile_definitions(vdbpaint_tests PRIVATE
