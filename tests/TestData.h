@@ -9,9 +9,12 @@
 
 namespace vdbpaint::test {
 
-inline std::filesystem::path sourceDir() { return VDBPAINT_SOURCE_DIR; }
+/// The source tree, the vdbpaint CLI and (when built) vdbpaint-viewer. Defined in the TestPaths.cpp
+/// CMake generates, so that no other test object depends on where the tree or the build is.
+std::filesystem::path sourceDir();
+std::string cliPath();
+std::string viewerPath();
 inline std::filesystem::path sharedData() { return sourceDir() / ".." / "shared" / "data"; }
-inline std::string cliPath() { return VDBPAINT_CLI; }
 
 inline bool inCi()
 {

@@ -61,7 +61,7 @@ TEST(MainJob, LabelsTheRoomAndItsSecondRenderingAndWritesEveryOutput)
     const double propagation = overallAccuracy(printed, "accuracy of the propagated dabs");
     const double prediction = overallAccuracy(printed, "accuracy of the forest");
     EXPECT_GE(propagation, 0.90) << printed;
-    EXPECT_GE(prediction, 0.75) << printed;
+    EXPECT_GE(prediction, 0.95) << printed;
 
     EXPECT_GE(labelsOfGrid(out / "room-labelled-dcc.vdb", "label").size(), 5u);
     EXPECT_GE(gridsNamed(out / "room-labelled-dcc.vdb", "prob_"), 5u);

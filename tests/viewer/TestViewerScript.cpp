@@ -18,7 +18,7 @@ CliResult runViewer(const std::filesystem::path& cwd, const std::string& args)
 {
     const std::filesystem::path out = cwd / "viewer.out.txt";
     CliResult r;
-    r.rc = run("cd " + quote(cwd) + " && xvfb-run -a " + quote(VDBPAINT_VIEWER) + " " + args + " >" + quote(out) + " 2>&1");
+    r.rc = run("cd " + quote(cwd) + " && xvfb-run -a " + quote(viewerPath()) + " " + args + " >" + quote(out) + " 2>&1");
     r.out = readText(out);
     return r;
 }

@@ -10,7 +10,7 @@
 /// }
 /// @endcode
 ///
-/// Layouts (see README "Input formats" for depth scale, invalid value and pose direction):
+/// Layouts (docs/formats.md gives depth scale, invalid value and pose direction):
 /// - "7scenes":  frame-NNNNNN.depth.{png|exr}, frame-NNNNNN.color.{jpg|png} (optional),
 ///               frame-NNNNNN.pose.txt (camera-to-world, row-major 4x4), camera-intrinsics.txt
 ///               (3x3 K; without it the "kinect" preset). Frames ordered by NNNNNN. PNG depth in mm.

@@ -55,11 +55,8 @@ openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& fea
 /// @throw InputError unless @a power is in [0, 2].
 std::vector<float> temperedPrior(const std::vector<float>& shares, float power);
 
-/// Default power of temperedPrior. Chosen on ScanNet scene0000_01 painted and predicting
-/// scene0000_00 (the reverse of the figure README reports), after mean-field: overall accuracy
-/// 0.529 / 0.565 / 0.571 / 0.557 / 0.491 at powers 0.25 / 0.5 / 0.75 / 1 / 1.5; 0.5 and 0.75 tie
-/// on overall accuracy, and 0.5 has the higher class-average accuracy (0.515 against 0.420) and
-/// mean IoU (0.362 against 0.329).
+/// Default power of temperedPrior: after mean-field, as accurate overall as 0.75 and better on
+/// class-average accuracy (docs/performance.md, "Choosing predict's defaults").
 constexpr float kPriorPower = 0.5f;
 
 /// The most probable class of every predicted voxel, as an Int32 grid named "forest_label".
@@ -68,9 +65,8 @@ openvdb::Int32Grid::Ptr predictionLabels(const openvdb::Int64Grid& predictions, 
 /// Mean-field settings for smoothing a forest's predictions: MeanFieldParams{} with a 15 cm
 /// radius (the paper's 6 cm suits spreading certain user labels; the forest's errors are voxel
 /// by voxel and need a wider average to cancel), used with ForestUnaries weight
-/// kPredictionUnaryWeight (the forest's -log P_F at full weight outvotes the pairwise terms).
-/// Chosen on ScanNet scene0000_01 painted and predicting scene0000_00, the reverse of the
-/// figure README reports: overall accuracy after mean-field 0.533 (6 cm, weight 1) -> 0.557.
+/// kPredictionUnaryWeight (the forest's -log P_F at full weight outvotes the pairwise terms);
+/// measured in docs/performance.md, "Choosing predict's defaults".
 MeanFieldParams predictionSmoothingParams();
 constexpr float kPredictionUnaryWeight = 0.3f;
 
