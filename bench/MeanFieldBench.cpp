@@ -7,8 +7,8 @@
 // - FullIteration: one step with every band voxel dirty; ms_per_Mvoxel = step time per 1e6 band voxels.
 // - LocalStroke: one step(region) after a new 5 cm dab (region = its bounds + the radius); the
 //   time column is ms per local update. The dab and the Q it changed are undone outside the timing.
-#include "vdbpaint/label/ClassDistribution.h"
 #include "vdbpaint/label/Labeling.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 #include "vdbpaint/scene/ScanImport.h"
 
 #include "SyntheticRoom.h"

@@ -2,7 +2,7 @@
 #include "../CliRunner.h"
 #include "../TestData.h"
 
-#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 #include "../TestData.h"
 
 #include "vdbpaint/export/DccExport.h"
-#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <gtest/gtest.h>
 

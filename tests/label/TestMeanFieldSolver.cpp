@@ -2,8 +2,8 @@
 #include "../TestData.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/label/ClassDistribution.h"
 #include "vdbpaint/label/Labeling.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <gtest/gtest.h>
 

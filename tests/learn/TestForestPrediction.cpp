@@ -1,9 +1,9 @@
 #include "../label/LabelFixtures.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/label/ClassDistribution.h"
 #include "vdbpaint/learn/ForestPrediction.h"
 #include "vdbpaint/learn/Training.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <gtest/gtest.h>
 

@@ -2,8 +2,8 @@
 #include "SessionFixtures.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/label/ClassDistribution.h"
 #include "vdbpaint/render/SurfaceView.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 #include "vdbpaint/session/PaintSession.h"
 
 #include <gtest/gtest.h>

@@ -1,8 +1,8 @@
 #include "SessionFixtures.h"
 
-#include "vdbpaint/label/ClassDistribution.h"
 #include "vdbpaint/label/UserLabels.h"
 #include "vdbpaint/render/SurfaceView.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <gtest/gtest.h>
 

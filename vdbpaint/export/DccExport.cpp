@@ -1,7 +1,7 @@
 #include "vdbpaint/export/DccExport.h"
 
 #include "vdbpaint/export/Surface.h"
-#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>

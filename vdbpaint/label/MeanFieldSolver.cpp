@@ -1,7 +1,7 @@
 #include "vdbpaint/label/MeanFieldSolver.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <fmt/format.h>
 #include <openvdb/tools/GridOperators.h>

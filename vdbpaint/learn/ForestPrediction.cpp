@@ -1,7 +1,7 @@
 #include "vdbpaint/learn/ForestPrediction.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/label/ClassDistribution.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <fmt/format.h>
 #include <openvdb/tree/LeafManager.h>

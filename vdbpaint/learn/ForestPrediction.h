@@ -14,7 +14,7 @@
 /// @endcode
 ///
 /// Layout: the predictions are an Int64Grid over the predicted voxels holding the packing of
-/// label/ClassDistribution.h (the 4 most probable classes, 8-bit probabilities), like Q: 8 bytes
+/// scene/ClassDistribution.h (the 4 most probable classes, 8-bit probabilities), like Q: 8 bytes
 /// per voxel for any number of classes. Voxels the user labelled are not predicted (their
 /// unaries are eq. 6 clamps).
 

@@ -1,8 +1,8 @@
 #include "vdbpaint/render/SurfaceView.h"
 
 #include "vdbpaint/core/Palette.h"
-#include "vdbpaint/label/ClassDistribution.h"
 #include "vdbpaint/render/RayCaster.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
