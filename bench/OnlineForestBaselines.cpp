@@ -1,5 +1,7 @@
 #include "OnlineForestBaselines.h"
 
+#include "vdbpaint/core/Error.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -7,7 +9,6 @@
 #include <cmath>
 #include <limits>
 #include <random>
-#include <stdexcept>
 
 namespace vdbpaint::bench {
 namespace internal {
@@ -84,7 +85,7 @@ public:
     {
         if (schema.dimension < 1 || schema.pairable < 0 || schema.pairable > schema.dimension || s.trees < 1 ||
             s.candidateSplits < 1 || s.thresholdsPerFeature < 1) {
-            throw std::invalid_argument("online forest baseline: bad schema or parameters");
+            throw InputError("online forest baseline: bad schema or parameters");
         }
         mTrees.resize(size_t(s.trees));
         for (size_t t = 0; t < mTrees.size(); ++t) {
@@ -97,7 +98,7 @@ public:
     void update(const SampleBatch& batch)
     {
         if (batch.dimension != mSchema.dimension || batch.features.size() != batch.size() * size_t(mSchema.dimension)) {
-            throw std::invalid_argument("online forest baseline: batch does not fit the schema");
+            throw InputError("online forest baseline: batch does not fit the schema");
         }
         if (batch.size() == 0) return;
         mClasses = std::max(mClasses, size_t(*std::max_element(batch.labels.begin(), batch.labels.end())) + 1);

@@ -160,5 +160,5 @@ TEST(StrokeFile, FormatRoundTripsExactly)
 
     Stroke enclose;
     enclose.kind = Stroke::Kind::Enclose;
-    EXPECT_THROW(formatStroke(enclose), std::invalid_argument);
+    EXPECT_THROW(formatStroke(enclose), InputError);
 }

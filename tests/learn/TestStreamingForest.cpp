@@ -411,16 +411,16 @@ TEST(StreamingForest, UnreferencedSamplesAreCompactedAway)
 
 TEST(StreamingForest, RejectsBadArguments)
 {
-    EXPECT_THROW(StreamingForest(FeatureSchema{0, 0}), std::invalid_argument);
-    EXPECT_THROW(StreamingForest(FeatureSchema{4, 5}), std::invalid_argument);
+    EXPECT_THROW(StreamingForest(FeatureSchema{0, 0}), InputError);
+    EXPECT_THROW(StreamingForest(FeatureSchema{4, 5}), InputError);
     ForestParams p;
     p.reservoirSize = 0;
-    EXPECT_THROW(StreamingForest(kSchema, p), std::invalid_argument);
+    EXPECT_THROW(StreamingForest(kSchema, p), InputError);
     StreamingForest forest(kSchema, smallParams());
     SampleBatch wrong{5, std::vector<float>(5, 0.f), {0}};
-    EXPECT_THROW(forest.update(wrong), std::invalid_argument);
+    EXPECT_THROW(forest.update(wrong), InputError);
     SampleBatch ragged{12, std::vector<float>(13, 0.f), {0}};
-    EXPECT_THROW(forest.update(ragged), std::invalid_argument);
+    EXPECT_THROW(forest.update(ragged), InputError);
     forest.update(SampleBatch{12, {}, {}});  // empty: nothing happens
     EXPECT_EQ(forest.samplesSeen(), 0u);
 }
@@ -539,7 +539,7 @@ TEST(BackgroundTrainer, SnapshotsAreUsableWhileTrainingAndTheLastEqualsSynchrono
     BackgroundTrainer trainer(StreamingForest(kSchema, smallParams()), 1);
     EXPECT_EQ(trainer.snapshot()->classCount(), 0);
     for (const SampleBatch& b : batches) trainer.enqueue(b);
-    EXPECT_THROW(trainer.enqueue(SampleBatch{3, {0, 0, 0}, {1}}), std::invalid_argument);
+    EXPECT_THROW(trainer.enqueue(SampleBatch{3, {0, 0, 0}, {1}}), InputError);
     // Predict from whatever snapshot is current while the thread trains.
     size_t snapshots = 0, lastUpdates = 0;
     while (trainer.pending() > 0 || snapshots == 0) {

@@ -8,7 +8,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <stdexcept>
 
 namespace vdbpaint {
 
@@ -166,7 +165,7 @@ std::string formatStroke(const Stroke& stroke)
     std::string text;
     if (stroke.kind == Stroke::Kind::Paint) text = fmt::format("paint {} {}", stroke.classId, stroke.radius);
     else if (stroke.kind == Stroke::Kind::Erase) text = fmt::format("erase {}", stroke.radius);
-    else throw std::invalid_argument("formatStroke: enclose strokes refer to a pose file and cannot be formatted");
+    else throw InputError("formatStroke: enclose strokes refer to a pose file and cannot be formatted");
     for (const Eigen::Vector3d& p : stroke.points) text += fmt::format(" {} {} {}", p.x(), p.y(), p.z());
     return text;
 }

@@ -43,7 +43,7 @@ std::vector<Stroke> parseStrokes(std::istream& in, const std::string& source, co
 std::vector<Stroke> readStrokeFile(const std::filesystem::path& file, const ClassTable& classes);
 
 /// One paint/erase line in the format above, without the newline; numbers as the shortest text
-/// that reads back exactly (e.g. for simulate-strokes). @throw std::invalid_argument for enclose
+/// that reads back exactly (e.g. for simulate-strokes). @throw InputError for enclose
 /// strokes, which refer to a pose file.
 std::string formatStroke(const Stroke& stroke);
 

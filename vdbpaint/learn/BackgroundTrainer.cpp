@@ -1,8 +1,9 @@
 #include "vdbpaint/learn/BackgroundTrainer.h"
 
+#include "vdbpaint/core/Error.h"
+
 #include <tbb/task_arena.h>
 
-#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -11,7 +12,7 @@ namespace vdbpaint {
 BackgroundTrainer::BackgroundTrainer(StreamingForest forest, int threads)
     : mSchema(forest.schema()), mThreads(threads), mForest(std::move(forest))
 {
-    if (threads < 0) throw std::invalid_argument("BackgroundTrainer: threads must be >= 0");
+    if (threads < 0) throw InputError("BackgroundTrainer: threads must be >= 0");
     mSnapshot = std::make_shared<const StreamingForest>(mForest);
     mThread = std::thread([this] { run(); });
 }
@@ -30,7 +31,7 @@ BackgroundTrainer::~BackgroundTrainer()
 void BackgroundTrainer::enqueue(SampleBatch batch)
 {
     if (batch.dimension != mSchema.dimension || batch.features.size() != batch.size() * size_t(mSchema.dimension)) {
-        throw std::invalid_argument("BackgroundTrainer::enqueue: batch of dimension " + std::to_string(batch.dimension) +
+        throw InputError("BackgroundTrainer::enqueue: batch of dimension " + std::to_string(batch.dimension) +
                                     " with " + std::to_string(batch.features.size()) + " values for " +
                                     std::to_string(batch.size()) + " samples; the forest's dimension is " +
                                     std::to_string(mSchema.dimension));

@@ -45,7 +45,7 @@ public:
     BackgroundTrainer& operator=(const BackgroundTrainer&) = delete;
 
     /// Queues @a batch for training and returns at once.
-    /// @throw std::invalid_argument when its dimension or feature count does not fit the forest
+    /// @throw InputError when its dimension or feature count does not fit the forest
     /// (checked here, on the caller's thread); rethrows a kept update error first.
     void enqueue(SampleBatch batch);
 

@@ -210,7 +210,7 @@ StreamingForest loadForest(const std::filesystem::path& file)
     std::optional<StreamingForest> made;
     try {
         made.emplace(s, p);
-    } catch (const std::invalid_argument& e) {
+    } catch (const InputError& e) {
         r.fail(e.what());
     }
     StreamingForest& f = *made;

@@ -1,12 +1,13 @@
 #include "vdbpaint/learn/StreamingForest.h"
 
+#include "vdbpaint/core/Error.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 #include <string>
 
 namespace vdbpaint {
@@ -220,7 +221,7 @@ StreamingForest::StreamingForest(FeatureSchema schema, ForestParams params)
     : mSchema(schema), mParams(params), mStore(schema.dimension)
 {
     auto require = [](bool ok, const char* what) {
-        if (!ok) throw std::invalid_argument(std::string("StreamingForest: ") + what);
+        if (!ok) throw InputError(std::string("StreamingForest: ") + what);
     };
     require(schema.dimension >= 1, "FeatureSchema::dimension must be >= 1");
     require(schema.pairable >= 0 && schema.pairable <= schema.dimension, "FeatureSchema::pairable must be in [0, dimension]");
@@ -268,12 +269,12 @@ void StreamingForest::setClassCount(int count)
 void StreamingForest::update(const SampleBatch& batch)
 {
     if (batch.dimension != mSchema.dimension) {
-        throw std::invalid_argument("StreamingForest::update: batch dimension " + std::to_string(batch.dimension) +
+        throw InputError("StreamingForest::update: batch dimension " + std::to_string(batch.dimension) +
                                     " differs from the schema's " + std::to_string(mSchema.dimension));
     }
     const size_t n = batch.size();
     if (batch.features.size() != n * size_t(mSchema.dimension)) {
-        throw std::invalid_argument("StreamingForest::update: " + std::to_string(batch.features.size()) +
+        throw InputError("StreamingForest::update: " + std::to_string(batch.features.size()) +
                                     " feature values for " + std::to_string(n) + " samples of dimension " +
                                     std::to_string(mSchema.dimension));
     }

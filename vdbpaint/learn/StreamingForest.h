@@ -264,12 +264,12 @@ struct Tree {
 /// The streaming random forest (see the file comment for the algorithm and its costs).
 class StreamingForest {
 public:
-    /// @throw std::invalid_argument for a schema or parameter outside the documented ranges.
+    /// @throw InputError for a schema or parameter outside the documented ranges.
     explicit StreamingForest(FeatureSchema schema, ForestParams params = {});
 
     /// Passes every sample of @a batch down every tree (TBB-parallel over trees), adds it to its
     /// leaf's reservoir, then splits at most maxSplitsPerUpdate leaves per tree (file comment).
-    /// @throw std::invalid_argument when batch.dimension differs from schema().dimension or the
+    /// @throw InputError when batch.dimension differs from schema().dimension or the
     /// feature count is not size() x dimension.
     void update(const SampleBatch& batch);
 
