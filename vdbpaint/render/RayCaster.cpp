@@ -15,6 +15,17 @@ namespace vdbpaint {
 
 namespace internal {
 
+/// Smallest step inside the band, voxels: keeps the march moving where the distance is near 0.
+constexpr double kMinBandStepVoxels = 0.5;
+/// Fraction of the stored distance stepped inside the band: the fused TSDF is a distance along
+/// the camera rays, which overstates the distance to an oblique surface, so a full step could
+/// jump a thin surface.
+constexpr double kBandStepFraction = 0.7;
+/// Step through an allocated leaf's unobserved voxels, voxels: one, so no observed voxel is skipped.
+constexpr double kUnobservedStepVoxels = 1.0;
+/// How far past the face of an empty leaf or node a jump lands, voxels: just inside the next one.
+constexpr double kExitSliverVoxels = 0.01;
+
 struct RayMarcher {
     const Scene& scene;
     openvdb::FloatGrid::ConstAccessor sdf;
@@ -52,13 +63,13 @@ struct RayMarcher {
                 return t;
             }
             double step;
-            if (observed) step = std::max(0.5 * voxel, 0.7 * double(value));
-            else if (sdf.probeConstLeaf(ijk)) step = voxel;
+            if (observed) step = std::max(kMinBandStepVoxels * voxel, kBandStepFraction * double(value));
+            else if (sdf.probeConstLeaf(ijk)) step = kUnobservedStepVoxels * voxel;
             else {
                 // Empty space: jump to where the ray leaves the empty leaf, or the empty node of
                 // 16^3 leaves around it (most of a room's air), plus a sliver.
                 const int dim = sdf.probeConstNode<LowerNode>(ijk) ? int(LeafT::DIM) : int(LowerNode::DIM);
-                step = exitDistance(p, dir, ijk & ~(dim - 1), dim) + 0.01 * voxel;
+                step = exitDistance(p, dir, ijk & ~(dim - 1), dim) + kExitSliverVoxels * voxel;
             }
             prevObserved = observed;
             prev = value;
@@ -121,6 +132,8 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
                 const auto sample = [&](double dx, double dy, double dz) {
                     return marcher.sdfSampler.wsSample(openvdb::Vec3d(p.x() + dx, p.y() + dy, p.z() + dz));
                 };
+                // Central differences of the trilinear field at the hit point, not of the nearest
+                // voxels (scene/SdfGradient.h): the normal then varies smoothly across a voxel.
                 Eigen::Vector3d n(sample(e, 0, 0) - sample(-e, 0, 0), sample(0, e, 0) - sample(0, -e, 0),
                                   sample(0, 0, e) - sample(0, 0, -e));
                 if (n.squaredNorm() > 0) n.normalize();

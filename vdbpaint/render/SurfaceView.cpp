@@ -3,6 +3,7 @@
 #include "vdbpaint/core/Palette.h"
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/scene/ClassDistribution.h"
+#include "vdbpaint/scene/SdfGradient.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -144,15 +145,14 @@ bool SurfaceView::sees(const Scene& scene, const openvdb::Coord& ijk, double tol
     const float d = mDepth.at<float>(v, u);
     if (d <= 0 || std::abs(c.z() - d) > tolerance) return false;
     const openvdb::FloatGrid::ConstAccessor acc = scene.sdf->getConstAccessor();
-    const auto at = [&](int dx, int dy, int dz) { return acc.getValue(ijk.offsetBy(dx, dy, dz)); };
-    const Eigen::Vector3d gradient(at(1, 0, 0) - at(-1, 0, 0), at(0, 1, 0) - at(0, -1, 0), at(0, 0, 1) - at(0, 0, -1));
+    const openvdb::Vec3f g = sdfGradient(acc, ijk);
     // The sdf grows towards the camera on a surface that faces it.
-    return gradient.dot(mPose.translation() - world) > 0;
+    return Eigen::Vector3d(g.x(), g.y(), g.z()).dot(mPose.translation() - world) > 0;
 }
 
 std::function<bool(const openvdb::Coord&)> SurfaceView::visibleVoxels(const Scene& scene) const
 {
-    const double tolerance = 2.5 * scene.voxelSize();
+    const double tolerance = kBrushDepthToleranceVoxels * scene.voxelSize();
     return [this, &scene, tolerance](const openvdb::Coord& ijk) { return sees(scene, ijk, tolerance); };
 }
 

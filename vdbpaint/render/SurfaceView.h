@@ -66,8 +66,14 @@ public:
     /// within @a tolerance metres of the depth seen there, and its signed-distance gradient faces
     /// the camera (so the far side of a thin object is not visible).
     bool sees(const Scene& scene, const openvdb::Coord& ijk, double tolerance) const;
-    /// sees() as a brush filter (see paintUserLabels), with a tolerance of 2.5 voxels.
+    /// sees() as a brush filter (see paintUserLabels), with a tolerance of
+    /// kBrushDepthToleranceVoxels voxels.
     std::function<bool(const openvdb::Coord&)> visibleVoxels(const Scene& scene) const;
+
+    /// visibleVoxels()' depth tolerance, voxels: the band voxels around the surface seen at a
+    /// pixel lie up to about a voxel in front of or behind its depth, more on oblique surfaces;
+    /// a surface more than a couple of voxels behind it is another one.
+    static constexpr double kBrushDepthToleranceVoxels = 2.5;
 
 private:
     Intrinsics mCamera, mLow; ///< full and ray-cast resolution
