@@ -112,7 +112,7 @@ TEST(ForestPrediction, UnariesAreNegativeLogProbabilities)
     std::array<UnaryCosts, 512> costs{};
     LeafMask covered;
     unaries.leafUnaries(openvdb::Coord(0, 0, 0), costs.data(), covered);
-    const int n = (1 << 6) | (2 << 3) | 3;
+    const openvdb::Index n = openvdb::Int64Tree::LeafNodeType::coordToOffset(openvdb::Coord(1, 2, 3));
     EXPECT_EQ(covered.countOn(), 1u);
     ASSERT_TRUE(covered.isOn(n));
     ASSERT_EQ(costs[n].count, 2);

@@ -19,7 +19,6 @@ namespace {
 
 constexpr double kVoxel = 0.01, kTrunc = 0.04;
 constexpr int kHalfWidth = 30; ///< in-plane voxels each side of 0
-const double kPi = std::acos(-1.0);
 
 using ColourAt = std::function<openvdb::Vec3f(int u, int v)>;
 
@@ -243,7 +242,7 @@ TEST(VoxelOrientedPatch, PatchRotatesWithTheSceneInPlane)
 TEST(VoxelOrientedPatch, PatchRotatesWithTheSceneByThirtyDegrees)
 {
     // A continuous pattern turned by 30 degrees: nearest-voxel sampling differs, the content not.
-    const double t = kPi / 6, c = std::cos(t), s = std::sin(t);
+    const double t = openvdb::math::pi<double>() / 6, c = std::cos(t), s = std::sin(t);
     const auto continuous = [](double x, double y) {
         if ((x - 3) * (x - 3) + (y + 3) * (y + 3) < 6.0) return kGreen;
         return x < -0.5 ? kRed : kBlue;
@@ -267,7 +266,7 @@ TEST(VoxelOrientedPatch, FloorAndWallWithTheSamePatternGiveTheSameVop)
     const std::vector<float> fw = featuresAt(vopW, openvdb::Coord(0, 2, 1)); // (y, z) = R (x, y)
     EXPECT_GT(correlation(ff, fw, vopF.pairable()), 0.95);
     EXPECT_NEAR(ff[vopF.pairable()], 0.0, 1e-3);
-    EXPECT_NEAR(fw[vopW.pairable()], kPi / 2, 1e-3);
+    EXPECT_NEAR(fw[vopW.pairable()], openvdb::math::pi<double>() / 2, 1e-3);
 }
 
 TEST(VoxelOrientedPatch, NormalUpAngleOfFloorWallAndCeiling)
@@ -276,11 +275,11 @@ TEST(VoxelOrientedPatch, NormalUpAngleOfFloorWallAndCeiling)
     const Scene floor = plane(2, 1, uniform), wall = plane(1, -1, uniform), ceiling = plane(2, -1, uniform);
     const VoxelOrientedPatch vf(floor, zUp()), vw(wall, zUp()), vc(ceiling, zUp());
     EXPECT_NEAR(featuresAt(vf, {0, 0, 0})[vf.pairable()], 0.0, 1e-3);
-    EXPECT_NEAR(featuresAt(vw, {0, 0, 0})[vw.pairable()], kPi / 2, 1e-3);
-    EXPECT_NEAR(featuresAt(vc, {0, 0, 0})[vc.pairable()], kPi, 1e-3);
+    EXPECT_NEAR(featuresAt(vw, {0, 0, 0})[vw.pairable()], openvdb::math::pi<double>() / 2, 1e-3);
+    EXPECT_NEAR(featuresAt(vc, {0, 0, 0})[vc.pairable()], openvdb::math::pi<double>(), 1e-3);
     // Off the surface within the band, and at the band's edge (one-sided differences).
     EXPECT_NEAR(featuresAt(vf, {0, 0, 3})[vf.pairable()], 0.0, 1e-3);
-    EXPECT_NEAR(featuresAt(vw, {5, -3, 2})[vw.pairable()], kPi / 2, 1e-3);
+    EXPECT_NEAR(featuresAt(vw, {5, -3, 2})[vw.pairable()], openvdb::math::pi<double>() / 2, 1e-3);
 }
 
 TEST(VoxelOrientedPatch, HeightAboveTheEstimatedFloor)
@@ -505,7 +504,7 @@ TEST(BaselineFeatures, DeterministicAndLeafwiseLikeCompute)
         f->computeLeaf(origin, offsets, out);
         ASSERT_FALSE(offsets.empty());
         std::vector<openvdb::Coord> leafVoxels;
-        for (int o : offsets) leafVoxels.push_back(openvdb::Coord(o >> 6, (o >> 3) & 7, o & 7));
+        for (int o : offsets) leafVoxels.push_back(origin + openvdb::FloatTree::LeafNodeType::offsetToLocalCoord(openvdb::Index(o)));
         std::vector<float> expected(leafVoxels.size() * dim);
         f->compute(leafVoxels, expected.data());
         EXPECT_TRUE(sameBits(out, expected)) << f->name();

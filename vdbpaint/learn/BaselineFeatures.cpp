@@ -136,11 +136,11 @@ void ProbeFeatures::probe(const LeafNeighbourhood& nb, const int* offsets, size_
 {
     const int probes = mParams.probes;
     const openvdb::Vec3f* const* table = nb.channels.data();
-    const int base = 8 * nb.reachLeaves;
     for (size_t j = 0; j < count; ++j) {
         const int n = offsets[j];
         float* row = rows[j];
-        const int cx = base + (n >> 6), cy = base + ((n >> 3) & 7), cz = base + (n & 7);
+        const openvdb::Coord centre = nb.centreVoxel(n);
+        const int cx = centre.x(), cy = centre.y(), cz = centre.z();
         for (int i = 0; i < probes; ++i) {
             const openvdb::Coord& o = mOffsets[i];
             const int x = cx + o.x(), y = cy + o.y(), z = cz + o.z();

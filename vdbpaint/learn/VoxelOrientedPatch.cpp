@@ -33,11 +33,9 @@ namespace vdbpaint {
 namespace internal {
 
 using Vec3Leaf = openvdb::Vec3fTree::LeafNodeType;
-using FloatLeaf = openvdb::FloatTree::LeafNodeType;
-constexpr int kLeafDim = 8;
-constexpr int kLeafVoxels = kLeafDim * kLeafDim * kLeafDim;
+constexpr int kLeafDim = int(FeatureLeaf::DIM); // as int: mixed with signed index arithmetic
+constexpr int kLeafVoxels = int(FeatureLeaf::SIZE);
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-constexpr float kPi = 3.14159265358979f;
 constexpr int kOrientationBins = 36;
 
 /// What a missing neighbour leaf reads as.
@@ -72,6 +70,7 @@ VDBPAINT_ALWAYS_INLINE inline void locateFixed(const LeafNeighbourhood& nb, cons
 {
     const int n = N > 0 ? N : count;
     const int shift = nb.shift;
+    constexpr int log2 = int(FeatureLeaf::LOG2DIM);
     const float maxLocal = float(kLeafDim * nb.side) - 0.5f;
     // +0.5, then truncation of a value >= 0: the nearest voxel centre.
     const float cx = c.x() + 0.5f, cy = c.y() + 0.5f, cz = c.z() + 0.5f;
@@ -81,8 +80,8 @@ VDBPAINT_ALWAYS_INLINE inline void locateFixed(const LeafNeighbourhood& nb, cons
         const float fy = std::min(std::max(cy + u[p] * ax1 + v[p] * ay1, 0.0f), maxLocal);
         const float fz = std::min(std::max(cz + u[p] * ax2 + v[p] * ay2, 0.0f), maxLocal);
         const int ix = static_cast<int>(fx), iy = static_cast<int>(fy), iz = static_cast<int>(fz);
-        cell[p] = ((ix >> 3) << (2 * shift)) | ((iy >> 3) << shift) | (iz >> 3);
-        off[p] = ((ix & 7) << 6) | ((iy & 7) << 3) | (iz & 7);
+        cell[p] = ((ix >> log2) << (2 * shift)) | ((iy >> log2) << shift) | (iz >> log2);
+        off[p] = LeafNeighbourhood::offset(ix, iy, iz);
     }
 }
 
@@ -160,8 +159,8 @@ void VoxelFeatures::refresh()
     const LabRatioGuard guard = mGuard;
     leaves.foreach([&](Vec3Leaf& leaf, size_t) {
         const openvdb::Coord origin = leaf.origin();
-        const FloatLeaf* sdf = sdfTree.probeConstLeaf(origin);
-        const FloatLeaf* weight = weightTree.probeConstLeaf(origin);
+        const FeatureLeaf* sdf = sdfTree.probeConstLeaf(origin);
+        const FeatureLeaf* weight = weightTree.probeConstLeaf(origin);
         const Vec3Leaf* color = colorTree.probeConstLeaf(origin);
         openvdb::Vec3f* out = leaf.buffer().data();
         if (!sdf) { // an active tile: not expected from fusion or import; read as unobserved
@@ -224,7 +223,7 @@ void VoxelFeatures::fillNeighbourhood(const openvdb::Coord& origin, LeafNeighbou
                 const openvdb::Coord o = nb.tableOrigin + openvdb::Coord(i * kLeafDim, j * kLeafDim, k * kLeafDim);
                 const size_t idx = (size_t(i) << (2 * shift)) | (size_t(j) << shift) | size_t(k);
                 if (const Vec3Leaf* c = mChannels->probeConstLeaf(o)) nb.channels[idx] = c->buffer().data();
-                if (const FloatLeaf* s = sdfTree.probeConstLeaf(o)) {
+                if (const FeatureLeaf* s = sdfTree.probeConstLeaf(o)) {
                     nb.sdf[idx] = s->buffer().data();
                     nb.sdfMask[idx] = &s->getValueMask();
                 }
@@ -233,8 +232,9 @@ void VoxelFeatures::fillNeighbourhood(const openvdb::Coord& origin, LeafNeighbou
 
 bool VoxelFeatures::normalAt(const LeafNeighbourhood& nb, int offset, Eigen::Vector3f& n) const
 {
-    const int base = kLeafDim * nb.reachLeaves;
-    const int c[3] = {base + (offset >> 6), base + ((offset >> 3) & 7), base + (offset & 7)};
+    // bandSdfGradient (scene/SdfGradient.h) on the leaf table: no tree lookups per voxel.
+    const openvdb::Coord centre = nb.centreVoxel(offset);
+    const int c[3] = {centre.x(), centre.y(), centre.z()};
     const float s0 = nb.sdf[nb.index(c[0], c[1], c[2])][offset];
     Eigen::Vector3f g;
     for (int a = 0; a < 3; ++a) {
@@ -255,7 +255,7 @@ bool VoxelFeatures::normalAt(const LeafNeighbourhood& nb, int offset, Eigen::Vec
 
 bool VoxelFeatures::geometry(const LeafNeighbourhood& nb, int offset, Eigen::Vector3f& n, float* tail) const
 {
-    const openvdb::Coord ijk = nb.origin + openvdb::Coord(offset >> 6, (offset >> 3) & 7, offset & 7);
+    const openvdb::Coord ijk = nb.origin + FeatureLeaf::offsetToLocalCoord(openvdb::Index(offset));
     const bool hasNormal = normalAt(nb, offset, n);
     tail[0] = hasNormal ? std::acos(std::clamp(n.dot(mUpIndex), -1.0f, 1.0f)) : kNaN;
     tail[1] = mHeightSlope.x() * float(ijk.x()) + mHeightSlope.y() * float(ijk.y()) + mHeightSlope.z() * float(ijk.z()) + mHeightOffset;
@@ -313,7 +313,7 @@ void VoxelFeatures::computeLeaf(const openvdb::Coord& origin, std::vector<int>& 
 {
     offsets.clear();
     const openvdb::Coord o = leafOrigin(origin);
-    const FloatLeaf* sdf = mScene.sdf->tree().probeConstLeaf(o);
+    const FeatureLeaf* sdf = mScene.sdf->tree().probeConstLeaf(o);
     if (!sdf) {
         out.clear();
         return;
@@ -507,7 +507,8 @@ VDBPAINT_ALWAYS_INLINE inline float VoxelOrientedPatch::orientationOf(const Leaf
     // (magnitude error < 1e-4 relative), the selects are arithmetic and the bin stays a float
     // here, so that the loop vectorises (with trapping math on, GCC neither if-converts ordinary
     // ?: on floats nor vectorises float-to-int conversions).
-    const float toBin = float(kOrientationBins) / (2.0f * kPi);
+    constexpr float pi = openvdb::math::pi<float>();
+    const float toBin = float(kOrientationBins) / (2.0f * pi);
     for (int i = gBegin; i < gEnd; ++i) {
         const float gx = sm[i + 1] - sm[i - 1], gy = sm[i + W] - sm[i - W];
         const float ax = std::abs(gx), ay = std::abs(gy);
@@ -515,9 +516,9 @@ VDBPAINT_ALWAYS_INLINE inline float VoxelOrientedPatch::orientationOf(const Leaf
         const float a = mn / (mx + 1e-30f), q = a * a;
         const float t0 = ((-0.0464964749f * q + 0.15931422f) * q - 0.327622764f) * q * a + a; // atan(a), a in [0, 1]
         const float s1 = std::isgreater(ay, ax) ? 1.0f : 0.0f;
-        const float t1 = t0 + s1 * (0.5f * kPi - 2.0f * t0);
+        const float t1 = t0 + s1 * (0.5f * pi - 2.0f * t0);
         const float s2 = std::isless(gx, 0.0f) ? 1.0f : 0.0f;
-        const float t2 = t1 + s2 * (kPi - 2.0f * t1);
+        const float t2 = t1 + s2 * (pi - 2.0f * t1);
         const float t3 = std::copysign(t2, gy);
         const float m = mx * (((0.024161113f * q - 0.106784040f) * q + 0.496816735f) * q + 1.000092023f);
         // Below 0.01 L units the gradient is the smoothing's rounding noise; max(0, NaN) = 0 drops
@@ -549,7 +550,7 @@ VDBPAINT_ALWAYS_INLINE inline float VoxelOrientedPatch::orientationOf(const Leaf
         const float denom = l - 2.0f * c + r;
         if (denom < 0.0f) shiftBins = std::clamp(0.5f * (l - r) / denom, -0.5f, 0.5f);
     }
-    return (float(peak) + shiftBins) * (2.0f * kPi / float(kOrientationBins));
+    return (float(peak) + shiftBins) * (2.0f * pi / float(kOrientationBins));
 }
 
 void VoxelOrientedPatch::leafFeatures(const LeafNeighbourhood& nb, const int* offsets, size_t count, float* const* rows) const

@@ -106,22 +106,34 @@ struct VopParams {
 
 namespace internal {
 
-using FeatureLeafMask = openvdb::util::NodeMask<3>;
+/// The leaf geometry the features use (every grid of a scene has leaves of this size).
+using FeatureLeaf = openvdb::FloatTree::LeafNodeType;
+using FeatureLeafMask = FeatureLeaf::NodeMaskType;
 
-/// The buffers of the leaves around one 8^3 leaf, for the per-voxel kernels. Table index of the
-/// leaf containing local voxel (lx, ly, lz) (relative to tableOrigin, 0 <= l < 8 * side):
-/// ((lx >> 3) << 2 shift) | ((ly >> 3) << shift) | (lz >> 3); missing leaves point to shared
-/// buffers of NaN channels / inactive sdf.
+/// The buffers of the leaves around one leaf, for the per-voxel kernels. Table index of the
+/// leaf containing local voxel l = (lx, ly, lz) (relative to tableOrigin, 0 <= l < DIM * side):
+/// the leaf coordinates l >> LOG2DIM packed with @a shift bits each, x highest; missing leaves
+/// point to shared buffers of NaN channels / inactive sdf.
 struct LeafNeighbourhood {
     openvdb::Coord origin;      ///< of the centre leaf
-    openvdb::Coord tableOrigin; ///< origin - 8 * reachLeaves
+    openvdb::Coord tableOrigin; ///< origin - DIM * reachLeaves
     int reachLeaves = 1, side = 3, shift = 2;
     std::vector<const openvdb::Vec3f*> channels;
     std::vector<const float*> sdf;
     std::vector<const FeatureLeafMask*> sdfMask;
 
-    int index(int lx, int ly, int lz) const { return ((lx >> 3) << (2 * shift)) | ((ly >> 3) << shift) | (lz >> 3); }
-    static int offset(int lx, int ly, int lz) { return ((lx & 7) << 6) | ((ly & 7) << 3) | (lz & 7); }
+    int index(int lx, int ly, int lz) const
+    {
+        constexpr int log2 = int(FeatureLeaf::LOG2DIM);
+        return ((lx >> log2) << (2 * shift)) | ((ly >> log2) << shift) | (lz >> log2);
+    }
+    /// The offset in its leaf of local voxel (lx, ly, lz).
+    static int offset(int lx, int ly, int lz) { return int(FeatureLeaf::coordToOffset(openvdb::Coord(lx, ly, lz))); }
+    /// The local coordinates of the voxel at leaf offset @a offset of the centre leaf.
+    openvdb::Coord centreVoxel(int offset) const
+    {
+        return openvdb::Coord(int(FeatureLeaf::DIM) * reachLeaves) + FeatureLeaf::offsetToLocalCoord(openvdb::Index(offset));
+    }
 };
 
 /// The unit vectors x, y = n x x of the initial patch frame of unit normal @a n: x from the grid
@@ -136,8 +148,8 @@ void locateOnPlane(const LeafNeighbourhood& nb, const Eigen::Vector3f& c, const 
 /// The local index coordinates (in @a nb) of the voxel at leaf offset @a offset of its centre leaf.
 inline Eigen::Vector3f localCentre(const LeafNeighbourhood& nb, int offset)
 {
-    const int base = 8 * nb.reachLeaves;
-    return {float(base + (offset >> 6)), float(base + ((offset >> 3) & 7)), float(base + (offset & 7))};
+    const openvdb::Coord c = nb.centreVoxel(offset);
+    return {float(c.x()), float(c.y()), float(c.z())};
 }
 
 /// What the channel tree stores per voxel.
@@ -170,7 +182,7 @@ public:
     void compute(const std::vector<openvdb::Coord>& voxels, float* out) const;
     /// Features of every band voxel (active sdf, |sdf| < truncation) of the 8^3 leaf at @a origin
     /// (rounded down to a leaf origin): @a offsets gets their leaf offsets (ascending,
-    /// (x & 7) << 6 | (y & 7) << 3 | (z & 7)), @a out offsets.size() rows. Single-threaded: meant
+    /// LeafNodeType::coordToOffset), @a out offsets.size() rows. Single-threaded: meant
     /// for leaf-parallel callers. A leaf without band voxels gives empty vectors.
     void computeLeaf(const openvdb::Coord& origin, std::vector<int>& offsets, std::vector<float>& out) const;
 
