@@ -2,8 +2,7 @@
 
 #include "vdbpaint/scene/ClassTable.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
+#include <openvdb/tree/LeafManager.h>
 
 #include <map>
 
@@ -63,6 +62,18 @@ struct Tally {
     }
 };
 
+/// LeafManager::reduce body: tallies each leaf of the ground truth against the leaf of @a guess
+/// at the same origin.
+struct LeafTally {
+    const openvdb::Int32Tree& guess;
+    Tally tally;
+
+    explicit LeafTally(const openvdb::Int32Tree& g) : guess(g) {}
+    LeafTally(const LeafTally& other, tbb::split) : guess(other.guess) {}
+    void operator()(const LeafT& truth, size_t) { tally.add(truth, guess.probeConstLeaf(truth.origin())); }
+    void join(const LeafTally& other) { tally.join(other.tally); }
+};
+
 /// A copy of @a grid with its active tiles made voxels, so that every active value is in a leaf;
 /// null when it has no active tiles.
 openvdb::Int32Grid::Ptr voxelizedCopy(const openvdb::Int32Grid& grid)
@@ -82,20 +93,9 @@ LabelScores evaluateLabels(const openvdb::Int32Grid& predicted, const openvdb::I
     const openvdb::Int32Grid::Ptr truthCopy = voxelizedCopy(groundTruth), guessCopy = voxelizedCopy(predicted);
     const openvdb::Int32Tree& truthTree = (truthCopy ? *truthCopy : groundTruth).tree();
     const openvdb::Int32Tree& guessTree = (guessCopy ? *guessCopy : predicted).tree();
-    std::vector<const LeafT*> leaves;
-    leaves.reserve(truthTree.leafCount());
-    for (auto it = truthTree.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
-
-    const Tally total = tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, leaves.size()), Tally(),
-        [&](const tbb::blocked_range<size_t>& r, Tally t) {
-            for (size_t i = r.begin(); i < r.end(); ++i) t.add(*leaves[i], guessTree.probeConstLeaf(leaves[i]->origin()));
-            return t;
-        },
-        [](Tally a, const Tally& b) {
-            a.join(b);
-            return a;
-        });
+    LeafTally tallies(guessTree);
+    openvdb::tree::LeafManager<const openvdb::Int32Tree>(truthTree).reduce(tallies);
+    const Tally& total = tallies.tally;
 
     LabelScores s;
     s.evaluated = total.evaluated;

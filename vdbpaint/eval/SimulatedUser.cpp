@@ -3,9 +3,8 @@
 #include "vdbpaint/core/Error.h"
 
 #include <fmt/format.h>
-#include <tbb/blocked_range.h>
+#include <openvdb/tree/LeafManager.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -33,24 +32,19 @@ std::vector<InstanceVoxel> instanceVoxels(const openvdb::Int32Grid& instances, c
         copy = instances.deepCopy();
         copy->tree().voxelizeActiveTiles();
     }
-    const openvdb::Int32Tree& tree = (copy ? *copy : instances).tree();
-    std::vector<const openvdb::Int32Tree::LeafNodeType*> leaves;
-    leaves.reserve(tree.leafCount());
-    for (auto it = tree.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
-
+    openvdb::tree::LeafManager<const openvdb::Int32Tree> leaves((copy ? *copy : instances).tree());
     tbb::enumerable_thread_specific<std::vector<InstanceVoxel>> local;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()), [&](const tbb::blocked_range<size_t>& r) {
+    leaves.foreach([&](const openvdb::Int32Tree::LeafNodeType& leaf, size_t) {
         std::vector<InstanceVoxel>& out = local.local();
-        openvdb::Int32Grid::ConstAccessor label = labels.getConstAccessor();
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-            const auto* gt = label.probeConstLeaf(leaves[i]->origin());
-            for (auto it = leaves[i]->cbeginValueOn(); it; ++it) {
-                if (*it == 0) continue;
-                int32_t l = 0;
-                if (gt) l = gt->isValueOn(it.pos()) ? gt->getValue(it.pos()) : 0;
-                else if (!label.probeValue(it.getCoord(), l)) l = 0; // no leaf: an active tile, or no label
-                out.push_back({*it, it.getCoord(), l});
-            }
+        // Unregistered (IsSafe = false): cheap per leaf, and the label tree does not change.
+        openvdb::tree::ValueAccessor<const openvdb::Int32Tree, false> label(labels.tree());
+        const auto* gt = label.probeConstLeaf(leaf.origin());
+        for (auto it = leaf.cbeginValueOn(); it; ++it) {
+            if (*it == 0) continue;
+            int32_t l = 0;
+            if (gt) l = gt->isValueOn(it.pos()) ? gt->getValue(it.pos()) : 0;
+            else if (!label.probeValue(it.getCoord(), l)) l = 0; // no leaf: an active tile, or no label
+            out.push_back({*it, it.getCoord(), l});
         }
     });
     std::vector<InstanceVoxel> all;
