@@ -324,9 +324,7 @@ TEST(StreamingForest, WalksAgreeWithSplitFunctionsOnSpecialValues)
 
 // Classes arrive one after another, never to return. The reservoirs keep early classes' samples
 // in the leaves; a reservoir-less online forest (bench/OnlineForestBaselines) forgets them as
-// new leaves start from empty statistics (in BM_ForestNonIidClasses it scores about 0.5 from 4
-// classes on, the streaming forest 0.84-0.97). Measured here: 0.89 over all 5 classes, 0.92 on
-// the first class.
+// new leaves start from empty statistics (BM_ForestNonIidClasses compares the two).
 TEST(StreamingForest, NonIidStreamStillPredictsEarlyClasses)
 {
     constexpr int classes = 5;

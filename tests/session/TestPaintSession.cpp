@@ -151,7 +151,7 @@ TEST(PaintSession, TrainsInTheBackgroundThenPredictsWhatNobodyPainted)
     ASSERT_TRUE(session.applyStroke(paintAt(1, {{-0.3, -0.3, 0.0}}, 0.02)));
     ASSERT_TRUE(session.applyStroke(paintAt(2, {{0.3, 0.3, 0.0}}, 0.02)));
     // Mean-field runs to convergence first, so that training sees the same labels however fast
-    // the machine (with three fixed 50 ms ticks it depended on the machine's speed).
+    // the machine.
     while (session.tick(50.0).steps > 0) {}
     EXPECT_NE(session.setMode(SessionMode::Train).find("2 classes"), std::string::npos);
     ASSERT_TRUE(tickUntil(session, [&] { return session.trainingUpdates() >= 3; })) << "training never published";

@@ -54,8 +54,7 @@
 /// are packed into new chunks, so the store stays within about twice the referenced samples and
 /// compaction copies no more than it frees. Referenced samples are at most min(samples seen,
 /// trees x leaves x K); the trees keep different samples, so until the leaves hold more than the
-/// stream, nearly every sample is referenced (measured: 200 000 samples of dimension 509, 8 trees
-/// of ~150 leaves, K = 1024: 367 MiB). K, the number of trees and of leaves set the memory.
+/// stream, nearly every sample is referenced. K, the number of trees and of leaves set the memory.
 /// The chunks are immutable once full and shared between copies of a forest (the partly filled
 /// last one is cloned before a shared copy is written), so copying a forest (BackgroundTrainer's
 /// snapshots) copies nodes and reservoir ids, not features.

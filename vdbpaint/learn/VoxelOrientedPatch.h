@@ -32,8 +32,7 @@
 /// Sampling: nearest voxel (no interpolation). Orientation as SIFT does, measured on a grid of
 /// the same extent with samples no finer than a voxel (orientationPixelSize, default max(pixel,
 /// voxel): 7 x 7 at 2 cm voxels, the patch itself at 1 cm; finer nearest-voxel samples only repeat
-/// voxels, and the 7 x 7 grid measured as well as 13 x 13 at 2 cm, at a third of the cost): its L
-/// is smoothed (binomial 1 4 6 4 1, sigma = 1 sample, normalised over the valid samples; SIFT, too,
+/// voxels): its L is smoothed (binomial 1 4 6 4 1, sigma = 1 sample, normalised over the valid samples; SIFT, too,
 /// takes gradients on a Gaussian-smoothed image, and on nearest-voxel samples an oblique edge is a
 /// staircase whose raw gradients snap to 0/45/90 degrees); at every interior sample whose 4
 /// neighbours are valid the central-difference gradient (magnitude m, angle t; m below 0.01 L
@@ -42,10 +41,9 @@
 /// peak bin (first on ties; none when the histogram is empty: angle 0) is refined by a parabola
 /// through it and its two neighbours; the patch is then sampled (all three channels) with the
 /// x-axis turned by that angle about n, so that the dominant gradient points along +x. Angle and
-/// magnitude come from polynomials (atan2 error < 3e-4 rad), not std::atan2/sqrt. Quality: the L
-/// channels of a patch and of the same pattern turned in-plane by a multiple of 90 degrees agree
-/// exactly; by other angles the nearest-voxel staircase and peak picking leave a correlation of
-/// about 0.5-0.8 (0.8 with the ideal angle) on two-colour test patterns.
+/// magnitude come from polynomials (atan2 error < 3e-4 rad), not std::atan2/sqrt. The L channels
+/// of a patch and of the same pattern turned in-plane by a multiple of 90 degrees agree exactly;
+/// by other angles they agree only approximately (the nearest-voxel staircase, peak picking).
 ///
 /// Colour: the "color" grid's RGB (clamped to 0..1) is converted once per voxel, in the
 /// constructor (and refresh()), with OpenCV's cvtColor(COLOR_RGB2Lab) on float data (sRGB gamma,
@@ -63,8 +61,7 @@
 /// shared accessor. Results do not depend on the order of the input or on the number of threads.
 /// The loops are written to vectorise; on x86-64 Linux with GCC the hot functions are also
 /// compiled for AVX2 (function multi-versioning, picked at load time; no FMA, so the results are
-/// the same bit for bit). Cost (ScanNet scene0000_00 at 2 cm, one core of the 2-core EPYC dev
-/// machine): about 1.2 us of CPU per band voxel (bench/FeatureBench.cpp).
+/// the same bit for bit).
 ///
 /// The object is a snapshot of the scene: after the scene's grids change call refresh() (not
 /// concurrently with compute()). compute() and computeLeaf() are const and may run concurrently.
