@@ -324,9 +324,7 @@ TEST(StreamingForest, WalksAgreeWithSplitFunctionsOnSpecialValues)
 
 // Classes arrive one after another, never to return. The reservoirs keep early classes' samples
 // in the leaves; a reservoir-less online forest (bench/OnlineForestBaselines) forgets them as
-// new leaves start from empty statistics (in BM_ForestNonIidClasses it scores about 0.5 from 4
-// classes on, the streaming forest 0.84-0.97). Measured here: 0.89 over all 5 classes, 0.92 on
-// the first class.
+// new leaves start from empty statistics (BM_ForestNonIidClasses compares the two).
 TEST(StreamingForest, NonIidStreamStillPredictsEarlyClasses)
 {
     constexpr int classes = 5;
@@ -411,16 +409,16 @@ TEST(StreamingForest, UnreferencedSamplesAreCompactedAway)
 
 TEST(StreamingForest, RejectsBadArguments)
 {
-    EXPECT_THROW(StreamingForest(FeatureSchema{0, 0}), std::invalid_argument);
-    EXPECT_THROW(StreamingForest(FeatureSchema{4, 5}), std::invalid_argument);
+    EXPECT_THROW(StreamingForest(FeatureSchema{0, 0}), InputError);
+    EXPECT_THROW(StreamingForest(FeatureSchema{4, 5}), InputError);
     ForestParams p;
     p.reservoirSize = 0;
-    EXPECT_THROW(StreamingForest(kSchema, p), std::invalid_argument);
+    EXPECT_THROW(StreamingForest(kSchema, p), InputError);
     StreamingForest forest(kSchema, smallParams());
     SampleBatch wrong{5, std::vector<float>(5, 0.f), {0}};
-    EXPECT_THROW(forest.update(wrong), std::invalid_argument);
+    EXPECT_THROW(forest.update(wrong), InputError);
     SampleBatch ragged{12, std::vector<float>(13, 0.f), {0}};
-    EXPECT_THROW(forest.update(ragged), std::invalid_argument);
+    EXPECT_THROW(forest.update(ragged), InputError);
     forest.update(SampleBatch{12, {}, {}});  // empty: nothing happens
     EXPECT_EQ(forest.samplesSeen(), 0u);
 }
@@ -539,7 +537,7 @@ TEST(BackgroundTrainer, SnapshotsAreUsableWhileTrainingAndTheLastEqualsSynchrono
     BackgroundTrainer trainer(StreamingForest(kSchema, smallParams()), 1);
     EXPECT_EQ(trainer.snapshot()->classCount(), 0);
     for (const SampleBatch& b : batches) trainer.enqueue(b);
-    EXPECT_THROW(trainer.enqueue(SampleBatch{3, {0, 0, 0}, {1}}), std::invalid_argument);
+    EXPECT_THROW(trainer.enqueue(SampleBatch{3, {0, 0, 0}, {1}}), InputError);
     // Predict from whatever snapshot is current while the thread trains.
     size_t snapshots = 0, lastUpdates = 0;
     while (trainer.pending() > 0 || snapshots == 0) {

@@ -54,8 +54,7 @@
 /// are packed into new chunks, so the store stays within about twice the referenced samples and
 /// compaction copies no more than it frees. Referenced samples are at most min(samples seen,
 /// trees x leaves x K); the trees keep different samples, so until the leaves hold more than the
-/// stream, nearly every sample is referenced (measured: 200 000 samples of dimension 509, 8 trees
-/// of ~150 leaves, K = 1024: 367 MiB). K, the number of trees and of leaves set the memory.
+/// stream, nearly every sample is referenced. K, the number of trees and of leaves set the memory.
 /// The chunks are immutable once full and shared between copies of a forest (the partly filled
 /// last one is cloned before a shared copy is written), so copying a forest (BackgroundTrainer's
 /// snapshots) copies nodes and reservoir ids, not features.
@@ -264,12 +263,12 @@ struct Tree {
 /// The streaming random forest (see the file comment for the algorithm and its costs).
 class StreamingForest {
 public:
-    /// @throw std::invalid_argument for a schema or parameter outside the documented ranges.
+    /// @throw InputError for a schema or parameter outside the documented ranges.
     explicit StreamingForest(FeatureSchema schema, ForestParams params = {});
 
     /// Passes every sample of @a batch down every tree (TBB-parallel over trees), adds it to its
     /// leaf's reservoir, then splits at most maxSplitsPerUpdate leaves per tree (file comment).
-    /// @throw std::invalid_argument when batch.dimension differs from schema().dimension or the
+    /// @throw InputError when batch.dimension differs from schema().dimension or the
     /// feature count is not size() x dimension.
     void update(const SampleBatch& batch);
 

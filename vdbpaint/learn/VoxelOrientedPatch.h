@@ -32,8 +32,7 @@
 /// Sampling: nearest voxel (no interpolation). Orientation as SIFT does, measured on a grid of
 /// the same extent with samples no finer than a voxel (orientationPixelSize, default max(pixel,
 /// voxel): 7 x 7 at 2 cm voxels, the patch itself at 1 cm; finer nearest-voxel samples only repeat
-/// voxels, and the 7 x 7 grid measured as well as 13 x 13 at 2 cm, at a third of the cost): its L
-/// is smoothed (binomial 1 4 6 4 1, sigma = 1 sample, normalised over the valid samples; SIFT, too,
+/// voxels): its L is smoothed (binomial 1 4 6 4 1, sigma = 1 sample, normalised over the valid samples; SIFT, too,
 /// takes gradients on a Gaussian-smoothed image, and on nearest-voxel samples an oblique edge is a
 /// staircase whose raw gradients snap to 0/45/90 degrees); at every interior sample whose 4
 /// neighbours are valid the central-difference gradient (magnitude m, angle t; m below 0.01 L
@@ -42,10 +41,9 @@
 /// peak bin (first on ties; none when the histogram is empty: angle 0) is refined by a parabola
 /// through it and its two neighbours; the patch is then sampled (all three channels) with the
 /// x-axis turned by that angle about n, so that the dominant gradient points along +x. Angle and
-/// magnitude come from polynomials (atan2 error < 3e-4 rad), not std::atan2/sqrt. Quality: the L
-/// channels of a patch and of the same pattern turned in-plane by a multiple of 90 degrees agree
-/// exactly; by other angles the nearest-voxel staircase and peak picking leave a correlation of
-/// about 0.5-0.8 (0.8 with the ideal angle) on two-colour test patterns.
+/// magnitude come from polynomials (atan2 error < 3e-4 rad), not std::atan2/sqrt. The L channels
+/// of a patch and of the same pattern turned in-plane by a multiple of 90 degrees agree exactly;
+/// by other angles they agree only approximately (the nearest-voxel staircase, peak picking).
 ///
 /// Colour: the "color" grid's RGB (clamped to 0..1) is converted once per voxel, in the
 /// constructor (and refresh()), with OpenCV's cvtColor(COLOR_RGB2Lab) on float data (sRGB gamma,
@@ -63,8 +61,7 @@
 /// shared accessor. Results do not depend on the order of the input or on the number of threads.
 /// The loops are written to vectorise; on x86-64 Linux with GCC the hot functions are also
 /// compiled for AVX2 (function multi-versioning, picked at load time; no FMA, so the results are
-/// the same bit for bit). Cost (ScanNet scene0000_00 at 2 cm, one core of the 2-core EPYC dev
-/// machine): about 1.2 us of CPU per band voxel (bench/FeatureBench.cpp).
+/// the same bit for bit).
 ///
 /// The object is a snapshot of the scene: after the scene's grids change call refresh() (not
 /// concurrently with compute()). compute() and computeLeaf() are const and may run concurrently.
@@ -106,22 +103,34 @@ struct VopParams {
 
 namespace internal {
 
-using FeatureLeafMask = openvdb::util::NodeMask<3>;
+/// The leaf geometry the features use (every grid of a scene has leaves of this size).
+using FeatureLeaf = openvdb::FloatTree::LeafNodeType;
+using FeatureLeafMask = FeatureLeaf::NodeMaskType;
 
-/// The buffers of the leaves around one 8^3 leaf, for the per-voxel kernels. Table index of the
-/// leaf containing local voxel (lx, ly, lz) (relative to tableOrigin, 0 <= l < 8 * side):
-/// ((lx >> 3) << 2 shift) | ((ly >> 3) << shift) | (lz >> 3); missing leaves point to shared
-/// buffers of NaN channels / inactive sdf.
+/// The buffers of the leaves around one leaf, for the per-voxel kernels. Table index of the
+/// leaf containing local voxel l = (lx, ly, lz) (relative to tableOrigin, 0 <= l < DIM * side):
+/// the leaf coordinates l >> LOG2DIM packed with @a shift bits each, x highest; missing leaves
+/// point to shared buffers of NaN channels / inactive sdf.
 struct LeafNeighbourhood {
     openvdb::Coord origin;      ///< of the centre leaf
-    openvdb::Coord tableOrigin; ///< origin - 8 * reachLeaves
+    openvdb::Coord tableOrigin; ///< origin - DIM * reachLeaves
     int reachLeaves = 1, side = 3, shift = 2;
     std::vector<const openvdb::Vec3f*> channels;
     std::vector<const float*> sdf;
     std::vector<const FeatureLeafMask*> sdfMask;
 
-    int index(int lx, int ly, int lz) const { return ((lx >> 3) << (2 * shift)) | ((ly >> 3) << shift) | (lz >> 3); }
-    static int offset(int lx, int ly, int lz) { return ((lx & 7) << 6) | ((ly & 7) << 3) | (lz & 7); }
+    int index(int lx, int ly, int lz) const
+    {
+        constexpr int log2 = int(FeatureLeaf::LOG2DIM);
+        return ((lx >> log2) << (2 * shift)) | ((ly >> log2) << shift) | (lz >> log2);
+    }
+    /// The offset in its leaf of local voxel (lx, ly, lz).
+    static int offset(int lx, int ly, int lz) { return int(FeatureLeaf::coordToOffset(openvdb::Coord(lx, ly, lz))); }
+    /// The local coordinates of the voxel at leaf offset @a offset of the centre leaf.
+    openvdb::Coord centreVoxel(int offset) const
+    {
+        return openvdb::Coord(int(FeatureLeaf::DIM) * reachLeaves) + FeatureLeaf::offsetToLocalCoord(openvdb::Index(offset));
+    }
 };
 
 /// The unit vectors x, y = n x x of the initial patch frame of unit normal @a n: x from the grid
@@ -136,8 +145,8 @@ void locateOnPlane(const LeafNeighbourhood& nb, const Eigen::Vector3f& c, const 
 /// The local index coordinates (in @a nb) of the voxel at leaf offset @a offset of its centre leaf.
 inline Eigen::Vector3f localCentre(const LeafNeighbourhood& nb, int offset)
 {
-    const int base = 8 * nb.reachLeaves;
-    return {float(base + (offset >> 6)), float(base + ((offset >> 3) & 7)), float(base + (offset & 7))};
+    const openvdb::Coord c = nb.centreVoxel(offset);
+    return {float(c.x()), float(c.y()), float(c.z())};
 }
 
 /// What the channel tree stores per voxel.
@@ -170,7 +179,7 @@ public:
     void compute(const std::vector<openvdb::Coord>& voxels, float* out) const;
     /// Features of every band voxel (active sdf, |sdf| < truncation) of the 8^3 leaf at @a origin
     /// (rounded down to a leaf origin): @a offsets gets their leaf offsets (ascending,
-    /// (x & 7) << 6 | (y & 7) << 3 | (z & 7)), @a out offsets.size() rows. Single-threaded: meant
+    /// LeafNodeType::coordToOffset), @a out offsets.size() rows. Single-threaded: meant
     /// for leaf-parallel callers. A leaf without band voxels gives empty vectors.
     void computeLeaf(const openvdb::Coord& origin, std::vector<int>& offsets, std::vector<float>& out) const;
 
