@@ -65,7 +65,8 @@ TEST(SyntheticScene, RayDownOntoTheFloorHitsZeroWithFloorClassAndUpNormal)
     EXPECT_EQ(hit->classId, 1); // floor
     EXPECT_EQ(hit->instanceId, 1);
     EXPECT_NEAR((hit->normal - Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-12);
-    EXPECT_EQ(scene.classes().at(1).name, "floor");
+    ASSERT_NE(scene.classes().find(1), nullptr);
+    EXPECT_EQ(scene.classes().find(1)->name, "floor");
 }
 
 TEST(SyntheticScene, RayIntoSphereHitsAtCentreDistanceMinusRadius)
@@ -203,7 +204,7 @@ TEST(SyntheticScene, CameraPathSeesEveryClassWithinKinectRange)
         EXPECT_NEAR((pose.linear() * pose.linear().transpose() - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-9);
         EXPECT_LT(pose.linear().col(2).z(), 0.0);
     }
-    for (const ClassInfo& c : room.classes())
+    for (const vdbpaint::ClassInfo& c : room.classes().classes())
         if (c.id != 0) {
             EXPECT_TRUE(seen.count(c.id)) << "class " << c.name << " never seen";
         }
@@ -213,7 +214,7 @@ TEST(SyntheticScene, ShippedRoomAndClassTableEqualTheBuiltin)
 {
     EXPECT_EQ(readText(vdbpaint::test::sourceDir() / "samples" / "room.json"), builtinRoomJson());
     EXPECT_EQ(readText(vdbpaint::test::sourceDir() / "samples" / "classes.txt"),
-              formatClassTable(SyntheticScene::builtin().classes()));
+              SyntheticScene::builtin().classes().toText());
 }
 
 TEST(SyntheticScene, BadDescriptionsNameTheFileAndPrimitive)
@@ -233,6 +234,18 @@ TEST(SyntheticScene, BadDescriptionsNameTheFileAndPrimitive)
             sceneJson(R"({"type": "sphere", "center": [0, 0, 3], "radius": 0.5, "class": 9, "instance": 1, "color": [1, 2, 3]})"), "y.json");
     });
     EXPECT_NE(badClass.find("y.json: primitive 0 (sphere): class 9"), std::string::npos) << badClass;
+    // The classes form a ClassTable: ids 0..255, unique single-word names.
+    const auto classesError = [](const std::string& classes) {
+        return inputErrorOf([&] {
+            SyntheticScene::fromJson(R"({"classes": [{"id": 0, "name": "background", "color": [0, 0, 0]}, )" + classes +
+                                         R"(], "primitives": [{"type": "sphere", "center": [0, 0, 3], "radius": 0.5, "class": 1, "instance": 1, "color": [1, 2, 3]}]})",
+                                     "c.json");
+        });
+    };
+    const std::string bigId = classesError(R"({"id": 256, "name": "wall", "color": [1, 2, 3]})");
+    EXPECT_NE(bigId.find("c.json: class 1: 'id' must be an integer in 0..255"), std::string::npos) << bigId;
+    const std::string twice = classesError(R"({"id": 2, "name": "wall", "color": [1, 2, 3]}, {"id": 1, "name": "wall", "color": [1, 2, 3]})");
+    EXPECT_NE(twice.find("c.json: class 1: class name 'wall' is already used by id 1"), std::string::npos) << twice;
     EXPECT_NE(inputErrorOf([] { SyntheticScene::load("/nonexistent/scene.json"); }).find("/nonexistent/scene.json"),
               std::string::npos);
 }
@@ -317,7 +330,7 @@ TEST(SampleCommand, WritesASequence)
         }
     EXPECT_FALSE(fs::exists(out / "frame-000003.depth.png"));
     EXPECT_TRUE(fs::exists(out / "camera-intrinsics.txt"));
-    EXPECT_EQ(readText(out / "classes.txt"), formatClassTable(SyntheticScene::builtin().classes()));
+    EXPECT_EQ(vdbpaint::ClassTable::read(out / "classes.txt").toText(), SyntheticScene::builtin().classes().toText());
     const cv::Mat depth = cv::imread((out / "frame-000000.depth.png").string(), cv::IMREAD_ANYDEPTH);
     EXPECT_EQ(depth.size(), cv::Size(160, 120));
     EXPECT_GT(cv::countNonZero(depth), 160 * 120 / 2);

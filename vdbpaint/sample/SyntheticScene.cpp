@@ -15,9 +15,9 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <regex>
-#include <set>
 #include <sstream>
 
 namespace vdbpaint::sample {
@@ -64,7 +64,7 @@ struct InstanceGroup {
 };
 
 struct SceneData {
-    std::vector<ClassInfo> classes;
+    ClassTable classes;
     std::vector<Primitive> primitives; ///< sorted by instance id
     std::vector<InstanceGroup> groups;
     OrbitPath path;
@@ -172,30 +172,31 @@ private:
     std::string mWhere;
 };
 
-std::vector<ClassInfo> parseClasses(const json& root, const std::string& what)
+/// The "classes" list as a ClassTable, which checks the names. Classes are added in id order, so
+/// the listed id 0 replaces the table's default background before any other class is checked
+/// against its name.
+ClassTable parseClasses(const json& root, const std::string& what)
 {
     const JsonReader top(what, "scene");
     const json& list = top.field(root, "classes");
     if (!list.is_array()) top.fail("'classes' must be an array");
-    static const std::regex singleWord("[A-Za-z0-9_-]+");
-    std::vector<ClassInfo> classes;
-    std::set<int> ids;
-    std::set<std::string> names;
+    std::map<int, std::pair<ClassInfo, std::string>> byId; // id -> class, its place for errors
     for (size_t i = 0; i < list.size(); ++i) {
-        const JsonReader in(what, fmt::format("class {}", i));
+        const std::string where = fmt::format("class {}", i);
+        const JsonReader in(what, where);
         if (!list[i].is_object()) in.fail("must be an object");
         ClassInfo c;
-        c.id = in.integer(list[i], "id", 0, 65535);
+        c.id = in.integer(list[i], "id", 0, ClassTable::kMaxId);
         c.name = in.string(list[i], "name");
-        c.rgb = in.rgb8(list[i], "color");
-        if (!std::regex_match(c.name, singleWord)) in.fail(fmt::format("name \"{}\" must be a single word", c.name));
-        if (!ids.insert(c.id).second) in.fail(fmt::format("id {} is used twice", c.id));
-        if (!names.insert(c.name).second) in.fail(fmt::format("name \"{}\" is used twice", c.name));
-        classes.push_back(c);
+        c.color = in.rgb8(list[i], "color");
+        if (byId.count(c.id)) in.fail(fmt::format("id {} is used twice", c.id));
+        const int id = c.id;
+        byId.emplace(id, std::make_pair(std::move(c), fmt::format("{}: {}", what, where)));
     }
-    if (!ids.count(0)) top.fail("'classes' must include id 0 (background, no surface)");
-    std::sort(classes.begin(), classes.end(), [](const ClassInfo& a, const ClassInfo& b) { return a.id < b.id; });
-    return classes;
+    if (!byId.count(0)) top.fail("'classes' must include id 0 (background, no surface)");
+    ClassTable table;
+    for (auto& [id, entry] : byId) table.insert(std::move(entry.first), entry.second);
+    return table;
 }
 
 Texture parseTexture(const json& obj, const JsonReader& in)
@@ -227,7 +228,7 @@ Texture parseTexture(const json& obj, const JsonReader& in)
     return t;
 }
 
-Primitive parsePrimitive(const json& obj, size_t index, const std::set<int>& classIds, const std::string& what)
+Primitive parsePrimitive(const json& obj, size_t index, const ClassTable& classes, const std::string& what)
 {
     const JsonReader first(what, fmt::format("primitive {}", index));
     if (!obj.is_object()) first.fail("must be an object");
@@ -271,8 +272,8 @@ Primitive parsePrimitive(const json& obj, size_t index, const std::set<int>& cla
     } else {
         in.fail(fmt::format("unknown primitive type \"{}\" (known: box, sphere, cylinder, plane)", type));
     }
-    p.classId = in.integer(obj, "class", 1, 65535);
-    if (!classIds.count(p.classId)) in.fail(fmt::format("class {} is not in 'classes'", p.classId));
+    p.classId = in.integer(obj, "class", 1, ClassTable::kMaxId);
+    if (!classes.contains(p.classId)) in.fail(fmt::format("class {} is not in 'classes'", p.classId));
     p.instanceId = in.integer(obj, "instance", 1, 65535);
     p.color = in.color(obj, "color");
     p.texture = parseTexture(obj, in);
@@ -638,13 +639,11 @@ SyntheticScene SyntheticScene::fromJson(const std::string& text, const std::stri
     if (!root.is_object()) throw InputError(fmt::format("{}: a scene description must be a JSON object", what));
     auto data = std::make_shared<SceneData>();
     data->classes = parseClasses(root, what);
-    std::set<int> classIds;
-    for (const ClassInfo& c : data->classes) classIds.insert(c.id);
     const JsonReader top(what, "scene");
     const json& primitives = top.field(root, "primitives");
     if (!primitives.is_array() || primitives.empty()) top.fail("'primitives' must be a non-empty array");
     for (size_t i = 0; i < primitives.size(); ++i)
-        data->primitives.push_back(parsePrimitive(primitives[i], i, classIds, what));
+        data->primitives.push_back(parsePrimitive(primitives[i], i, data->classes, what));
     std::stable_sort(data->primitives.begin(), data->primitives.end(),
                      [](const Primitive& a, const Primitive& b) { return a.instanceId < b.instanceId; });
     for (size_t i = 0; i < data->primitives.size(); ++i) {
@@ -673,7 +672,7 @@ SyntheticScene SyntheticScene::builtin()
     return fromJson(builtinRoomJson(), "built-in room");
 }
 
-const std::vector<ClassInfo>& SyntheticScene::classes() const
+const ClassTable& SyntheticScene::classes() const
 {
     return mData->classes;
 }
@@ -765,13 +764,6 @@ double kinectAxialSigma(double z)
     return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4);
 }
 
-std::string formatClassTable(const std::vector<ClassInfo>& classes)
-{
-    std::string text = "# vdbpaint class table: id name r g b (display colour). Id 0 = background (no surface).\n";
-    for (const ClassInfo& c : classes) text += fmt::format("{} {} {} {} {}\n", c.id, c.name, c.rgb[0], c.rgb[1], c.rgb[2]);
-    return text;
-}
-
 namespace {
 
 void checkOptions(const SampleOptions& opts)
@@ -813,7 +805,7 @@ void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::pat
     const Intrinsics intrinsics = sampleIntrinsics(opts.width, opts.height);
     writeTextFile(dir / "camera-intrinsics.txt",
                   fmt::format("{:.9g} 0 {:.9g}\n0 {:.9g} {:.9g}\n0 0 1\n", intrinsics.fx, intrinsics.cx, intrinsics.fy, intrinsics.cy));
-    writeTextFile(dir / "classes.txt", formatClassTable(scene.classes()));
+    writeTextFile(dir / "classes.txt", scene.classes().toText());
 
     const std::vector<Pose> poses = scene.cameraPath(opts.frames);
     std::mutex progressMutex;

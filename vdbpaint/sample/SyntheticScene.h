@@ -10,8 +10,9 @@
 /// @endcode
 ///
 /// Scene description (JSON, world frame z up, metres; see samples/room.json):
-/// - "classes": [{"id", "name", "color": [r,g,b]}] - id 0 is background (no surface), names are
-///   single words, colours 0-255 (for label visualisation).
+/// - "classes": [{"id", "name", "color": [r,g,b]}] - the scene's ClassTable: ids 0..255, id 0 is
+///   background (no surface) and must be listed, names are unique single words, colours 0-255
+///   (for label visualisation).
 /// - "primitives": objects, each with "type", "class" (a class id > 0), "instance" (> 0),
 ///   "color" (0-255 RGB albedo) and optionally "texture" (default plain):
 ///   - "box":      "min": [x,y,z], "max": [x,y,z] (axis-aligned)
@@ -31,16 +32,17 @@
 /// - frame-NNNNNN.pose.txt     4x4 camera-to-world, row-major, metres (x right, y down, +z forward)
 /// - frame-NNNNNN.label.png    16-bit class id per pixel, 0 = no surface
 /// - frame-NNNNNN.instance.png 16-bit instance id per pixel, 0 = no surface
-/// - camera-intrinsics.txt     3x3 K; classes.txt: the class table ("id name r g b" lines)
+/// - camera-intrinsics.txt     3x3 K; classes.txt: the class table (ClassTable::toText(), which
+///                             ClassTable::read() reads)
 /// Labels and instances are ground truth of the surface each pixel sees; they do not follow the
 /// depth dropouts of the noise model.
 
 #include "vdbpaint/core/Camera.h"
+#include "vdbpaint/scene/ClassTable.h"
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
-#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -51,13 +53,6 @@
 #include <vector>
 
 namespace vdbpaint::sample {
-
-/// One row of the class table.
-struct ClassInfo {
-    int id = 0;
-    std::string name;
-    std::array<uint8_t, 3> rgb{}; ///< display colour for label images
-};
 
 struct SampleOptions {
     int frames = 60;
@@ -112,8 +107,8 @@ public:
     /// looking at its target, with a gentle height wave.
     std::vector<Pose> cameraPath(int frames) const;
 
-    /// The class table, sorted by id, including 0 = background.
-    const std::vector<ClassInfo>& classes() const;
+    /// The scene's classes, including 0 = background.
+    const ClassTable& classes() const;
 
 private:
     explicit SyntheticScene(std::shared_ptr<const internal::SceneData> data) : mData(std::move(data)) {}
@@ -129,9 +124,6 @@ Intrinsics sampleIntrinsics(int width, int height);
 
 /// Axial depth noise standard deviation (metres) at depth @a z (metres), Nguyen et al. 2012.
 double kinectAxialSigma(double z);
-
-/// The class table as text: '#' comment lines, then one "id name r g b" line per class.
-std::string formatClassTable(const std::vector<ClassInfo>& classes);
 
 /// Frame @a index (0-based) of the sequence writeSampleSequence() writes for @a opts, in memory:
 /// the same images, plus the noise-free depth. @throw InputError for invalid options or index.

@@ -48,9 +48,12 @@ public:
     /// Adds a class named @a name with the next free id and its default colour; returns the id.
     /// @throw InputError if the name is taken, not a single word, or no id is left.
     int add(const std::string& name);
+    /// Adds @a info, replacing the class that has its id (the background included). @a where
+    /// starts error messages ("<where>: <problem>").
+    /// @throw InputError if the id is out of range, the name is not one word or another id uses it.
+    void insert(ClassInfo info, const std::string& where);
 
 private:
-    void insert(ClassInfo info, const std::string& where);
     std::vector<ClassInfo> mClasses;
 };
 
