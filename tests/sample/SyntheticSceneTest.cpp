@@ -210,8 +210,9 @@ TEST(SyntheticScene, CameraPathSeesEveryClassWithinKinectRange)
         }
 }
 
-TEST(SyntheticScene, ShippedRoomAndClassTableEqualTheBuiltin)
+TEST(SyntheticScene, BuiltinRoomAndClassTableAreTheShippedFiles)
 {
+    // The configure step embeds samples/room.json byte for byte.
     EXPECT_EQ(readText(vdbpaint::test::sourceDir() / "samples" / "room.json"), builtinRoomJson());
     EXPECT_EQ(readText(vdbpaint::test::sourceDir() / "samples" / "classes.txt"),
               SyntheticScene::builtin().classes().toText());

@@ -84,7 +84,7 @@ public:
     static SyntheticScene fromJson(const std::string& text, const std::string& what);
     /// @throw InputError naming @a file when it cannot be read or is not a valid description.
     static SyntheticScene load(const std::filesystem::path& file);
-    /// The room of builtinRoomJson() (identical to samples/room.json).
+    /// The room of builtinRoomJson() (samples/room.json).
     static SyntheticScene builtin();
 
     struct Hit {
@@ -115,7 +115,7 @@ private:
     std::shared_ptr<const internal::SceneData> mData;
 };
 
-/// The built-in room description, byte-identical to samples/room.json.
+/// The built-in room description: the text of samples/room.json, embedded at configure time.
 const std::string& builtinRoomJson();
 
 /// Kinect-like intrinsics scaled to @a width x @a height: fx = fy = width * 585 / 640,
