@@ -15,9 +15,9 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <regex>
-#include <set>
 #include <sstream>
 
 namespace vdbpaint::sample {
@@ -64,7 +64,7 @@ struct InstanceGroup {
 };
 
 struct SceneData {
-    std::vector<ClassInfo> classes;
+    ClassTable classes;
     std::vector<Primitive> primitives; ///< sorted by instance id
     std::vector<InstanceGroup> groups;
     OrbitPath path;
@@ -172,30 +172,31 @@ private:
     std::string mWhere;
 };
 
-std::vector<ClassInfo> parseClasses(const json& root, const std::string& what)
+/// The "classes" list as a ClassTable, which checks the names. Classes are added in id order, so
+/// the listed id 0 replaces the table's default background before any other class is checked
+/// against its name.
+ClassTable parseClasses(const json& root, const std::string& what)
 {
     const JsonReader top(what, "scene");
     const json& list = top.field(root, "classes");
     if (!list.is_array()) top.fail("'classes' must be an array");
-    static const std::regex singleWord("[A-Za-z0-9_-]+");
-    std::vector<ClassInfo> classes;
-    std::set<int> ids;
-    std::set<std::string> names;
+    std::map<int, std::pair<ClassInfo, std::string>> byId; // id -> class, its place for errors
     for (size_t i = 0; i < list.size(); ++i) {
-        const JsonReader in(what, fmt::format("class {}", i));
+        const std::string where = fmt::format("class {}", i);
+        const JsonReader in(what, where);
         if (!list[i].is_object()) in.fail("must be an object");
         ClassInfo c;
-        c.id = in.integer(list[i], "id", 0, 65535);
+        c.id = in.integer(list[i], "id", 0, ClassTable::kMaxId);
         c.name = in.string(list[i], "name");
-        c.rgb = in.rgb8(list[i], "color");
-        if (!std::regex_match(c.name, singleWord)) in.fail(fmt::format("name \"{}\" must be a single word", c.name));
-        if (!ids.insert(c.id).second) in.fail(fmt::format("id {} is used twice", c.id));
-        if (!names.insert(c.name).second) in.fail(fmt::format("name \"{}\" is used twice", c.name));
-        classes.push_back(c);
+        c.color = in.rgb8(list[i], "color");
+        if (byId.count(c.id)) in.fail(fmt::format("id {} is used twice", c.id));
+        const int id = c.id;
+        byId.emplace(id, std::make_pair(std::move(c), fmt::format("{}: {}", what, where)));
     }
-    if (!ids.count(0)) top.fail("'classes' must include id 0 (background, no surface)");
-    std::sort(classes.begin(), classes.end(), [](const ClassInfo& a, const ClassInfo& b) { return a.id < b.id; });
-    return classes;
+    if (!byId.count(0)) top.fail("'classes' must include id 0 (background, no surface)");
+    ClassTable table;
+    for (auto& [id, entry] : byId) table.insert(std::move(entry.first), entry.second);
+    return table;
 }
 
 Texture parseTexture(const json& obj, const JsonReader& in)
@@ -227,7 +228,7 @@ Texture parseTexture(const json& obj, const JsonReader& in)
     return t;
 }
 
-Primitive parsePrimitive(const json& obj, size_t index, const std::set<int>& classIds, const std::string& what)
+Primitive parsePrimitive(const json& obj, size_t index, const ClassTable& classes, const std::string& what)
 {
     const JsonReader first(what, fmt::format("primitive {}", index));
     if (!obj.is_object()) first.fail("must be an object");
@@ -271,8 +272,8 @@ Primitive parsePrimitive(const json& obj, size_t index, const std::set<int>& cla
     } else {
         in.fail(fmt::format("unknown primitive type \"{}\" (known: box, sphere, cylinder, plane)", type));
     }
-    p.classId = in.integer(obj, "class", 1, 65535);
-    if (!classIds.count(p.classId)) in.fail(fmt::format("class {} is not in 'classes'", p.classId));
+    p.classId = in.integer(obj, "class", 1, ClassTable::kMaxId);
+    if (!classes.contains(p.classId)) in.fail(fmt::format("class {} is not in 'classes'", p.classId));
     p.instanceId = in.integer(obj, "instance", 1, 65535);
     p.color = in.color(obj, "color");
     p.texture = parseTexture(obj, in);
@@ -620,13 +621,11 @@ SyntheticScene SyntheticScene::fromJson(const std::string& text, const std::stri
     if (!root.is_object()) throw InputError(fmt::format("{}: a scene description must be a JSON object", what));
     auto data = std::make_shared<SceneData>();
     data->classes = parseClasses(root, what);
-    std::set<int> classIds;
-    for (const ClassInfo& c : data->classes) classIds.insert(c.id);
     const JsonReader top(what, "scene");
     const json& primitives = top.field(root, "primitives");
     if (!primitives.is_array() || primitives.empty()) top.fail("'primitives' must be a non-empty array");
     for (size_t i = 0; i < primitives.size(); ++i)
-        data->primitives.push_back(parsePrimitive(primitives[i], i, classIds, what));
+        data->primitives.push_back(parsePrimitive(primitives[i], i, data->classes, what));
     std::stable_sort(data->primitives.begin(), data->primitives.end(),
                      [](const Primitive& a, const Primitive& b) { return a.instanceId < b.instanceId; });
     for (size_t i = 0; i < data->primitives.size(); ++i) {
@@ -655,7 +654,7 @@ SyntheticScene SyntheticScene::builtin()
     return fromJson(builtinRoomJson(), "built-in room");
 }
 
-const std::vector<ClassInfo>& SyntheticScene::classes() const
+const ClassTable& SyntheticScene::classes() const
 {
     return mData->classes;
 }
@@ -750,13 +749,6 @@ double kinectAxialSigma(double z)
     return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4);
 }
 
-std::string formatClassTable(const std::vector<ClassInfo>& classes)
-{
-    std::string text = "# vdbpaint class table: id name r g b (display colour). Id 0 = background (no surface).\n";
-    for (const ClassInfo& c : classes) text += fmt::format("{} {} {} {} {}\n", c.id, c.name, c.rgb[0], c.rgb[1], c.rgb[2]);
-    return text;
-}
-
 namespace {
 
 void checkOptions(const SampleOptions& opts)
@@ -802,7 +794,7 @@ void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::pat
     const Intrinsics intrinsics = sampleIntrinsics(opts.width, opts.height);
     writeTextFile(dir / "camera-intrinsics.txt",
                   fmt::format("{:.9g} 0 {:.9g}\n0 {:.9g} {:.9g}\n0 0 1\n", intrinsics.fx, intrinsics.cx, intrinsics.fy, intrinsics.cy));
-    writeTextFile(dir / "classes.txt", formatClassTable(scene.classes()));
+    writeTextFile(dir / "classes.txt", scene.classes().toText());
 
     const std::vector<Pose> poses = scene.cameraPath(opts.frames, opts.orbit);
     std::mutex progressMutex;
@@ -821,61 +813,6 @@ void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::pat
             progress(++framesDone);
         }
     });
-}
-
-const std::string& builtinRoomJson()
-{
-    // Keep identical to samples/room.json (a test compares them).
-    static const std::string text =
-R"json({
-  "name": "room",
-  "description": "vdbpaint's built-in sample: a 4 x 4 m room (z up, metres) with three walls, a table, two chairs, a mug, a box, a ball and a crate. Colours are 0-255 RGB; textures are evaluated at the world hit point.",
-  "classes": [
-    {"id": 0, "name": "background", "color": [0, 0, 0]},
-    {"id": 1, "name": "floor", "color": [128, 64, 128]},
-    {"id": 2, "name": "wall", "color": [70, 130, 180]},
-    {"id": 3, "name": "table", "color": [220, 160, 40]},
-    {"id": 4, "name": "chair", "color": [220, 20, 60]},
-    {"id": 5, "name": "mug", "color": [0, 200, 200]},
-    {"id": 6, "name": "ball", "color": [250, 250, 0]},
-    {"id": 7, "name": "box", "color": [60, 180, 75]}
-  ],
-  "camera_path": {"center": [0, 0], "radius": 1.7, "height": 1.5, "height_variation": 0.15, "target": [0, 0, 0.5]},
-  "primitives": [
-    {"type": "plane", "axis": "z", "offset": 0.0, "min": [-2.0, -2.0], "max": [2.0, 2.0], "class": 1, "instance": 1, "color": [176, 140, 100], "texture": {"type": "checker", "scale": 0.5, "color2": [140, 104, 70]}},
-
-    {"type": "box", "min": [-2.1, -2.1, 0.0], "max": [-2.0, 2.1, 2.5], "class": 2, "instance": 2, "color": [222, 214, 196], "texture": {"type": "stripes", "axis": "y", "period": 0.3, "color2": [196, 186, 166]}},
-    {"type": "box", "min": [2.0, -2.1, 0.0], "max": [2.1, 2.1, 2.5], "class": 2, "instance": 3, "color": [200, 210, 222], "texture": {"type": "noise", "scale": 0.15, "amplitude": 0.2}},
-    {"type": "box", "min": [-2.1, 2.0, 0.0], "max": [2.1, 2.1, 2.5], "class": 2, "instance": 4, "color": [214, 224, 200], "texture": {"type": "stripes", "axis": "x", "period": 0.6, "color2": [180, 196, 164]}},
-
-    {"type": "box", "min": [-0.6, -0.4, 0.72], "max": [0.6, 0.4, 0.76], "class": 3, "instance": 5, "color": [150, 96, 54], "texture": {"type": "stripes", "axis": "x", "period": 0.05, "color2": [126, 78, 42]}},
-    {"type": "box", "min": [-0.55, -0.35, 0.0], "max": [-0.5, -0.3, 0.72], "class": 3, "instance": 5, "color": [110, 70, 40], "texture": {"type": "plain"}},
-    {"type": "box", "min": [0.5, -0.35, 0.0], "max": [0.55, -0.3, 0.72], "class": 3, "instance": 5, "color": [110, 70, 40], "texture": {"type": "plain"}},
-    {"type": "box", "min": [-0.55, 0.3, 0.0], "max": [-0.5, 0.35, 0.72], "class": 3, "instance": 5, "color": [110, 70, 40], "texture": {"type": "plain"}},
-    {"type": "box", "min": [0.5, 0.3, 0.0], "max": [0.55, 0.35, 0.72], "class": 3, "instance": 5, "color": [110, 70, 40], "texture": {"type": "plain"}},
-
-    {"type": "box", "min": [-0.22, -0.97, 0.43], "max": [0.22, -0.53, 0.47], "class": 4, "instance": 6, "color": [60, 90, 160], "texture": {"type": "noise", "scale": 0.05, "amplitude": 0.25}},
-    {"type": "box", "min": [-0.22, -0.97, 0.47], "max": [0.22, -0.93, 0.95], "class": 4, "instance": 6, "color": [60, 90, 160], "texture": {"type": "checker", "scale": 0.08, "color2": [90, 120, 190]}},
-    {"type": "box", "min": [-0.21, -0.96, 0.0], "max": [-0.17, -0.92, 0.43], "class": 4, "instance": 6, "color": [40, 40, 48], "texture": {"type": "plain"}},
-    {"type": "box", "min": [0.17, -0.96, 0.0], "max": [0.21, -0.92, 0.43], "class": 4, "instance": 6, "color": [40, 40, 48], "texture": {"type": "plain"}},
-    {"type": "box", "min": [-0.21, -0.58, 0.0], "max": [-0.17, -0.54, 0.43], "class": 4, "instance": 6, "color": [40, 40, 48], "texture": {"type": "plain"}},
-    {"type": "box", "min": [0.17, -0.58, 0.0], "max": [0.21, -0.54, 0.43], "class": 4, "instance": 6, "color": [40, 40, 48], "texture": {"type": "plain"}},
-
-    {"type": "box", "min": [-0.22, 0.53, 0.43], "max": [0.22, 0.97, 0.47], "class": 4, "instance": 7, "color": [170, 50, 50], "texture": {"type": "noise", "scale": 0.05, "amplitude": 0.25}},
-    {"type": "box", "min": [-0.22, 0.93, 0.47], "max": [0.22, 0.97, 0.95], "class": 4, "instance": 7, "color": [170, 50, 50], "texture": {"type": "stripes", "axis": "z", "period": 0.1, "color2": [200, 90, 80]}},
-    {"type": "box", "min": [-0.21, 0.54, 0.0], "max": [-0.17, 0.58, 0.43], "class": 4, "instance": 7, "color": [40, 40, 48], "texture": {"type": "plain"}},
-    {"type": "box", "min": [0.17, 0.54, 0.0], "max": [0.21, 0.58, 0.43], "class": 4, "instance": 7, "color": [40, 40, 48], "texture": {"type": "plain"}},
-    {"type": "box", "min": [-0.21, 0.92, 0.0], "max": [-0.17, 0.96, 0.43], "class": 4, "instance": 7, "color": [40, 40, 48], "texture": {"type": "plain"}},
-    {"type": "box", "min": [0.17, 0.92, 0.0], "max": [0.21, 0.96, 0.43], "class": 4, "instance": 7, "color": [40, 40, 48], "texture": {"type": "plain"}},
-
-    {"type": "cylinder", "center": [0.3, 0.1], "radius": 0.045, "zmin": 0.76, "zmax": 0.86, "class": 5, "instance": 8, "color": [235, 235, 230], "texture": {"type": "stripes", "axis": "z", "period": 0.03, "color2": [40, 90, 200]}},
-    {"type": "box", "min": [-0.35, -0.15, 0.76], "max": [-0.1, 0.05, 0.88], "class": 7, "instance": 9, "color": [196, 156, 104], "texture": {"type": "noise", "scale": 0.03, "amplitude": 0.2}},
-    {"type": "sphere", "center": [1.1, 0.3, 0.15], "radius": 0.15, "class": 6, "instance": 10, "color": [220, 40, 30], "texture": {"type": "checker", "scale": 0.08, "color2": [240, 210, 40]}},
-    {"type": "box", "min": [-1.25, 0.7, 0.0], "max": [-0.85, 1.1, 0.35], "class": 7, "instance": 11, "color": [120, 150, 90], "texture": {"type": "stripes", "axis": "z", "period": 0.1, "color2": [96, 124, 70]}}
-  ]
-}
-)json";
-    return text;
 }
 
 } // namespace vdbpaint::sample
