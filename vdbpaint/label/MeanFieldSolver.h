@@ -26,25 +26,21 @@
 ///
 /// One deviation from the paper: the background class (id 0) takes part in the unaries only, not
 /// in the pairwise sums. With background in the Potts sums, the unlabelled voxels, all leaning to
-/// background by eq. (5), reinforce each other within two iterations and a stroke cannot spread
-/// (measured on a plane: it never left the painted disc). Without it, background means "nothing
-/// known", and a class spreads wherever its edge-weighted support exceeds theta_bg: across
-/// similar colours and normals, not across edges, where lambda is small.
+/// background by eq. (5), reinforce each other and a stroke cannot spread. Without it, background
+/// means "nothing known", and a class spreads wherever its edge-weighted support exceeds
+/// theta_bg: across similar colours and normals, not across edges, where lambda is small.
 ///
 /// Solvers. Both visit the neighbourhood ball; the reference visits every voxel in it, the fast
 /// one a fixed sample of @c fastStencilSize offsets: the 6 face neighbours and symmetric pairs of
 /// the rest, chosen so that the sample is as isotropic as the ball (for every direction, the
 /// share of offsets beyond each distance along it is the ball's), so its average estimates the
-/// full one and label fronts advance as fast in every direction as the reference's. On ScanNet
-/// the MPM labels agree with the reference's on 97.0 / 98.1 / 98.7 / 99.3 % of band voxels at
-/// 24 / 36 / 40 / 48 offsets; a pseudo-random sample of 24 agreed on 93.4 %, of 96 on 98.6 %.
-/// (A regular lattice of every s-th voxel was tried first: it splits the band into s^3
-/// sub-grids that never exchange labels.) lambda_ij depends on positions, colours and normals
-/// only, so refresh() computes it once per voxel and stencil offset and caches it in 8 bits
-/// (1 + round(254 lambda / lambda_max); 0 = no band neighbour there): an iteration then reads one
-/// byte per neighbour instead of its colour and normal and two kernel evaluations. The cache
-/// costs one byte per stencil offset per band voxel (40 B fast, 122 B reference at the defaults),
-/// solver memory only, never saved.
+/// full one and label fronts advance as fast in every direction as the reference's. (A regular
+/// lattice of every s-th voxel would split the band into s^3 sub-grids that never exchange
+/// labels.) lambda_ij depends on positions, colours and normals only, so refresh() computes it
+/// once per voxel and stencil offset and caches it in 8 bits (1 + round(254 lambda / lambda_max);
+/// 0 = no band neighbour there): an iteration then reads one byte per neighbour instead of its
+/// colour and normal and two kernel evaluations. The cache costs one byte per stencil offset per
+/// band voxel (40 B fast, 122 B reference at the defaults), solver memory only, never saved.
 ///
 /// Messages. A step copies each leaf's Q and its neighbours' within the stencil's reach into a
 /// padded block (so every offset is one fixed index step), then sums each voxel's messages with
@@ -54,15 +50,15 @@
 ///
 /// Dynamics (section 5.2). Q lives in scene.labelQ (ClassDistribution packing) and persists
 /// between calls and sessions. A step is one sequential (Gauss-Seidel) sweep, as in classic
-/// mean-field, made parallel by colouring leaves: leaves whose coordinates agree modulo the reach
-/// + 1 cannot see each other, so they update in place concurrently, deterministically; voxels in
-/// a leaf are swept forwards on even steps and backwards on odd ones. Measured on ScanNet, a
-/// Jacobi (ping-pong) iteration moved a label front by about one voxel, far too slow to converge
-/// in a few hundred iterations. Adaptive scheduling: a leaf is recomputed only if it
-/// or a leaf within reach changed in the previous step, or was marked dirty (exact: otherwise its
-/// inputs are unchanged); within leaves that are not dirty, voxels whose top probability is at
-/// least @c confidence are skipped (the paper's heuristic). step(region) restricts a step to the
-/// leaves meeting an index-space box (a stroke's neighbourhood, a view frustum's bounds).
+/// mean-field, made parallel by colouring blocks of leaves: blocks whose coordinates agree modulo
+/// 2 cannot see each other, so they update in place concurrently, deterministically; leaves and
+/// voxels are swept forwards on even steps and backwards on odd ones. (A Jacobi, ping-pong,
+/// iteration would move a label front by at most the stencil's reach per step.) Adaptive
+/// scheduling: a leaf is recomputed only if it or a leaf within reach changed in the previous
+/// step, or was marked dirty (exact: otherwise its inputs are unchanged); within leaves that are
+/// not dirty, voxels whose top probability is at least @c confidence are skipped (the paper's
+/// heuristic). step(region) restricts a step to the leaves meeting an index-space box (a stroke's
+/// neighbourhood, a view frustum's bounds).
 
 #include "vdbpaint/label/Unary.h"
 #include "vdbpaint/scene/Scene.h"
@@ -72,6 +68,12 @@
 #include <vector>
 
 namespace vdbpaint {
+
+namespace internal {
+struct BandLeaf;
+struct StencilOffset;
+struct StepInputs;
+} // namespace internal
 
 enum class MeanFieldMethod { Reference, Fast };
 
@@ -86,7 +88,7 @@ struct MeanFieldParams {
     double sigmaN = 0.3;        ///< unit-normal difference
     double thetaBackground = 0.05;///< eq. (5): cost of a non-background class where nothing is known
     double confidence = 0.99;   ///< skip voxels at least this sure (adaptive scheduling); > 1 disables
-    int fastStencilSize = 40;   ///< Fast: number of stencil offsets (>= 6); at 40 the labels agree with the reference on 98.7 % (ScanNet; 36: 98.1 %)
+    int fastStencilSize = 40;   ///< Fast: number of stencil offsets (>= 6); more: closer to the reference, slower
     double tolerance = 0.02;    ///< converged when no label changes and no Q_i(l) moves by more
     bool vectorised = true;     ///< AVX-512 messages where the CPU has them; the results are identical either way
 };
@@ -133,7 +135,7 @@ public:
     /// AVX-512 BW and at most 128 stencil offsets); the portable loop otherwise. Same results.
     bool vectorisedMessages() const;
     /// Number of stencil offsets of the chosen method.
-    size_t stencilSize() const { return mStencil.size(); }
+    size_t stencilSize() const;
     /// Bytes per band voxel of Q (scene.labelQ).
     double qBytesPerVoxel() const;
     /// Bytes per band voxel of the solver's cache of pairwise weights (one byte per stencil offset).
@@ -141,35 +143,36 @@ public:
     const MeanFieldParams& params() const { return mParams; }
 
 private:
-    struct Offset {
-        int dx, dy, dz;
-        float positionKernel;
-    };
-    struct BandLeaf;
     MeanFieldStepStats run(const openvdb::CoordBBox* region);
+    /// What the leaf sweeps of a step read (see internal::sweep).
+    internal::StepInputs stepInputs() const;
     /// Calls visit(tableIndex, bandLeaf) for the band leaves (with colours and normals) within reach
     /// of mLeaves[leaf]; tableIndex numbers the (2 reach + 1)^3 leaf positions, centre = itself.
     template<typename Visit>
     void forEachNeighbourLeaf(size_t leaf, Visit&& visit) const;
     /// Leaf positions within reach of a leaf, itself included: (2 reach + 1)^3.
     size_t neighbourCells() const { return size_t(2 * mReachLeaves + 1) * size_t(2 * mReachLeaves + 1) * size_t(2 * mReachLeaves + 1); }
+    /// A record per leaf of Q, in the tree's order; leaves kept from before keep their flags.
+    void rebuildLeaves();
+    /// mNeighbourLeaves and mNeighbourQ from the leaf records.
+    void buildNeighbourTables();
     /// Recomputes every band voxel's cached lambda_ij (see BandLeaf::edges).
     void buildEdges();
 
     Scene& mScene;
     MeanFieldParams mParams;
-    std::vector<Offset> mStencil;
+    std::vector<internal::StencilOffset> mStencil;
     /// Per (leaf offset n, stencil offset o): (neighbour-leaf table index << 16) | offset in that leaf.
     std::vector<uint32_t> mHops;
     int mPadding = 0; ///< the stencil's reach in voxels along any axis
-    /// Per stencil offset: its index step in a leaf's padded Q block (side 8 + 2 mPadding, x-major).
+    /// Per stencil offset: its index step in a leaf's padded Q block (side leaf dim + 2 mPadding, x-major).
     std::vector<int32_t> mPaddedOffsets;
     float mLambdaMax = 0.0f; ///< theta_p + theta_a + theta_n: the largest possible lambda_ij
     int mReachLeaves = 1; ///< neighbour leaves within reach along each axis
     uint64_t mSweeps = 0; ///< steps run; odd steps sweep voxels backwards
     openvdb::Vec3fGrid::Ptr mNormals;
     std::vector<std::shared_ptr<const UnarySource>> mSources;
-    std::vector<BandLeaf> mLeaves;
+    std::vector<internal::BandLeaf> mLeaves;
     std::unordered_map<openvdb::Coord, int32_t> mLeafIndex; ///< leaf origin -> index in mLeaves
     std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
     std::vector<const int64_t*> mNeighbourQ; ///< the same positions' Q buffers as steps read them
