@@ -41,7 +41,7 @@ public:
     openvdb::Int32Grid::Ptr gtLabel;    ///< "gt_label": ground truth from an imported scan (evaluation only)
     openvdb::Int32Grid::Ptr gtInstance; ///< "gt_instance": ground-truth instance ids (evaluation only)
     openvdb::Int32Grid::Ptr forestLabel;///< "forest_label": the forest's most probable class (eq. 9 before mean-field)
-    /// "label_q": the mean-field marginals Q, kept between calls (see label/ClassDistribution.h for
+    /// "label_q": the mean-field marginals Q, kept between calls (see scene/ClassDistribution.h for
     /// the packing: the top 4 classes of each voxel with 8-bit probabilities in one int64).
     openvdb::Int64Grid::Ptr labelQ;
     /// The classes, stored as "vdbpaint_classes" file metadata.
