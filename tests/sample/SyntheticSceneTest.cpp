@@ -3,6 +3,7 @@
 
 #include "vdbpaint/core/Camera.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/sample/SensorNoise.h"
 #include "vdbpaint/sample/SyntheticScene.h"
 
 #include <opencv2/imgcodecs.hpp>

@@ -97,7 +97,7 @@ public:
     /// The nearest surface along origin + t * dir, t > 0; @a dir need not be unit length.
     std::optional<Hit> intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
 
-    /// Renders one view. With @a noise, depth follows the Kinect-like model (see the .cpp), drawn
+    /// Renders one view. With @a noise, depth follows the Kinect-like model of SensorNoise.h, drawn
     /// from @a rng; without, depth equals cleanDepth and @a rng is not used. Colour, labels and
     /// instances are always exact. @throw InputError for invalid intrinsics.
     RenderedFrame render(const Intrinsics& intrinsics, const Pose& cameraToWorld, bool noise,
@@ -121,9 +121,6 @@ const std::string& builtinRoomJson();
 /// Kinect-like intrinsics scaled to @a width x @a height: fx = fy = width * 585 / 640,
 /// cx = width / 2, cy = height / 2.
 Intrinsics sampleIntrinsics(int width, int height);
-
-/// Axial depth noise standard deviation (metres) at depth @a z (metres), Nguyen et al. 2012.
-double kinectAxialSigma(double z);
 
 /// Frame @a index (0-based) of the sequence writeSampleSequence() writes for @a opts, in memory:
 /// the same images, plus the noise-free depth. @throw InputError for invalid options or index.
