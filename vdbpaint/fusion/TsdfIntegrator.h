@@ -12,28 +12,28 @@
 /// While it fuses, the integrator keeps each voxel's weight and colour in a tree of its own, one
 /// int64 a voxel (16-bit weight and RGB), and writes the scene's float "weight" and Vec3f "color"
 /// grids in flush(): an update then reads and writes 12 bytes a voxel (sdf and record) instead
-/// of 20, which made integration about 10 % faster (BM_Integrate640x480, alternated runs). integrate() writes the signed distance directly. Call flush() before reading weights
+/// of 20. integrate() writes the signed distance directly. Call flush() before reading weights
 /// or colours while the integrator lives; the destructor flushes what is left. A new integrator
 /// starts from the weights and colours the scene holds, so fusion can go on in later sessions.
 ///
 /// Each frame runs in two TBB-parallel passes:
-/// 1. Allocation: each @c pixelStride block of depth pixels casts one ray through its centre at
-///    the middle of its valid depths (two, at its nearest and farthest, where they differ by more
-///    than the truncation: an occluding edge), sampled half a brick apart from d - truncation to
-///    d + truncation; where the block's footprint exceeds a brick (far away, low resolution) its
-///    pixels cast rays more densely. The 4^3 bricks those samples fall in are the active voxels of
-///    a per-thread MaskTree at brick resolution (a sample sets a bit in the accessor's cached
-///    leaf), whose union gives the band's leaves; they are looked up in the sdf, weight and colour
-///    trees in parallel, and the missing ones allocated (sparse: only leaves in the band exist).
-/// 2. Integration: one task per run of leaves, in the mask tree's order (neighbours in space,
-///    which keeps the leaf buffers and image rows they share in cache); the marked bricks' voxels
-///    are projected into the depth image a brick column (4 voxels, one SIMD register) at a time,
-///    with incremental camera coordinates, and updated without branches on which of them pass,
-///    with the Curless & Levoy running weighted average
+/// 1. Allocation (internal/BandAllocation.h): each @c pixelStride block of depth pixels casts
+///    one ray through its centre at the middle of its valid depths (two, at its nearest and
+///    farthest, where they differ by more than the truncation: an occluding edge), sampled half a
+///    brick apart from d - truncation to d + truncation; where the block's footprint exceeds a
+///    brick (far away, low resolution) its pixels cast rays more densely. The 4^3 bricks those
+///    samples fall in are the active voxels of a per-thread MaskTree at brick resolution (a sample
+///    sets a bit in the accessor's cached leaf), whose union gives the band's leaves; they are
+///    looked up in the sdf and record trees in parallel, and the missing ones allocated (sparse:
+///    only leaves in the band exist).
+/// 2. Integration (internal/IntegrationKernel.h): one task per run of leaves, in the mask tree's
+///    order (neighbours in space, which keeps the leaf buffers and image rows they share in
+///    cache); the marked bricks' voxels are projected into the depth image a brick column (4
+///    voxels, one SIMD register) at a time, with incremental camera coordinates, and updated
+///    without branches on which of them pass, with the Curless & Levoy running weighted average
 ///    D' = (W D + w d) / (W + w), W' = min(W + w, maxWeight), where the observation weight w is 1
 ///    in front of the measured surface and ramps linearly down to 0.05 one truncation behind it
-///    (Curless & Levoy's ramp: behind the surface a depth sample says little). On 7-Scenes the
-///    ramp lowers the median distance error by about 10%.
+///    (Curless & Levoy's ramp: behind the surface a depth sample says little).
 /// The signed distance is projective: measured depth minus the voxel's depth along the optical
 /// axis. Only voxels within one truncation of the measured surface are updated (farther behind
 /// they are occluded; farther in front is free space, updated to +truncation only with
