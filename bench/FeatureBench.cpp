@@ -1,6 +1,6 @@
 // Feature extraction speed (paper section 6.2 and the Table III baselines) over every band voxel
 // (active sdf, |sdf| < truncation) of a scene. The scene is ScanNet scene0000_00 imported from
-// ../shared/data/scannet-scene0000 with ImportParams{} (2 cm voxels, 8 cm truncation) when
+// the shared data set scannet-scene0000 with ImportParams{} (2 cm voxels, 8 cm truncation) when
 // present, else a synthetic 8 x 6 x 3 m coloured room with two boxes (2 cm, 8 cm). The frame is
 // estimated (estimateSceneFrame, no given up). The argument is the number of TBB threads.
 // - FeatureCompute/<kind>: compute() over the band voxels in leaf order, in batches of 8192

@@ -2,7 +2,7 @@
 // with the three simpler features of BaselineFeatures.h, trained on one ScanNet scan and scored on
 // another scan of the same room.
 //
-// Data: ../shared/data/scannet-scene0000 (relative to the source dir): scene0000_00.labels.ply
+// Data: the shared data set scannet-scene0000: scene0000_00.labels.ply
 // (training) and scene0000_01.labels.ply (test), each imported with ImportParams{} (2 cm voxels,
 // 8 cm truncation; "gt_label" from the NYU40 vertex labels, class table nyu40-classes.txt), each
 // with its own estimated SceneFrame. Without the data every benchmark is skipped with an error.

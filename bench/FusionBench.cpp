@@ -1,5 +1,5 @@
 // Integration speed: ms per 640x480 frame at 6 mm voxels, 24 mm truncation, colour on.
-// Frames come from ../shared/data/7scenes-redkitchen (real Kinect data) when present, else from
+// Frames come from the shared data set 7scenes-redkitchen (real Kinect data) when present, else from
 // the built-in synthetic sample rendered at 640x480. The argument is the number of TBB threads. Each iteration integrates the next of 100
 // preloaded frames into one persistent scene, so the figure is steady-state (allocation included).
 #include "vdbpaint/fusion/TsdfIntegrator.h"

@@ -1,5 +1,5 @@
 // Mean-field speed, 10 classes (ids 0..9), 2 cm voxels, 4 cm truncation. The scene is ScanNet
-// scene0000_00 imported from ../shared/data/scannet-scene0000 when present (1.75 M band voxels),
+// scene0000_00 imported from the shared data set scannet-scene0000 when present (1.75 M band voxels),
 // else a synthetic coloured room with two boxes (about 1.1 M). 18 dabs of classes 1..9 at
 // spread-out surface points are solved to convergence once (fast solver, default parameters);
 // every benchmark starts from a copy of that Q and runs with confidence skipping off. The argument

@@ -1,5 +1,5 @@
 #pragma once
-// The benchmarks' fallback scene when ../shared/data is missing: an 8 x 6 x 3 m room (floor and
+// The benchmarks' fallback scene when the shared data folder is missing: an 8 x 6 x 3 m room (floor and
 // four walls, normals inwards) with two boxes on the floor, exact signed distances in the band.
 #include "vdbpaint/scene/Scene.h"
 

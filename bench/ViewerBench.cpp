@@ -1,7 +1,7 @@
 // The viewer's per-frame work without the window: ray-casting the view (SurfaceView) at each level
 // of detail, recolouring it from Q, and a painting frame (one brush segment through the picking and
 // visibility code, a focused mean-field tick of 12 ms, recolouring). 1024x768, the viewer's
-// default camera over ScanNet scene0000_00 at 2 cm when ../shared/data has it, else the synthetic
+// default camera over ScanNet scene0000_00 at 2 cm when the shared data folder has it, else the synthetic
 // room. The VTK draw on top (about 10-15 ms on llvmpipe) is measured by the viewer's scripted runs.
 #include "SyntheticRoom.h"
 

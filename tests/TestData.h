@@ -1,5 +1,5 @@
 #pragma once
-// Locating ../shared/data for tests: when it is missing, tests skip with one line, except under
+// Locating the shared data folder for tests: when it is missing, tests skip with one line, except under
 // CI=true, where a missing data folder is a failure.
 #include <gtest/gtest.h>
 
@@ -45,7 +45,7 @@ inline int run(const std::string& cmd)
 
 } // namespace vdbpaint::test
 
-/// Skips (or, under CI=true, fails) the current test when ../shared/data/<sub> is missing.
+/// Skips (or, under CI=true, fails) the current test when data set @a sub of the shared data folder is missing.
 #define VDBPAINT_REQUIRE_DATA(sub)                                                                  \
     do {                                                                                            \
         if (!std::filesystem::exists(::vdbpaint::test::sharedData() / (sub))) {                     \

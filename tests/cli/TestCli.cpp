@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <fstream>
 #include <iterator>
 #include <regex>
@@ -76,22 +77,33 @@ long plyCount(const std::string& ply, const std::string& what)
 
 // --------------------------------------------------------------------------------------------- help
 
-TEST(CliHelp, TopLevelHelpListsSubcommands)
+namespace {
+
+/// `vdbpaint ARGS` exits 0 and its output names every one of @a words.
+void expectHelpNames(const std::string& args, std::initializer_list<const char*> words)
 {
     TempDir tmp;
-    const CliResult r = runCli(tmp.path, "--help");
+    const CliResult r = runCli(tmp.path, args);
     EXPECT_EQ(r.rc, 0) << r.err;
-    for (const char* sub : {"fuse", "info", "export", "render", "sample", "accuracy"})
-        EXPECT_NE(r.out.find(sub), std::string::npos) << sub << " missing from --help:\n" << r.out;
+    for (const char* word : words) EXPECT_NE(r.out.find(word), std::string::npos) << word << " missing from " << args << ":\n" << r.out;
+}
+
+} // namespace
+
+TEST(CliHelp, TopLevelHelpListsSubcommands)
+{
+    expectHelpNames("--help", {"fuse", "info", "export", "render", "sample", "accuracy", "label", "train", "predict"});
 }
 
 TEST(CliHelp, FuseHelpListsOptions)
 {
-    TempDir tmp;
-    const CliResult r = runCli(tmp.path, "fuse --help");
-    EXPECT_EQ(r.rc, 0) << r.err;
-    for (const char* opt : {"--voxel", "--trunc", "--frames", "--strict", "--output", "SEQ_DIR"})
-        EXPECT_NE(r.out.find(opt), std::string::npos) << opt << " missing from fuse --help:\n" << r.out;
+    expectHelpNames("fuse --help", {"--voxel", "--trunc", "--frames", "--strict", "--output", "--labels", "SEQ_DIR"});
+}
+
+TEST(CliHelp, ExportAndSampleHelpListTheirOptions)
+{
+    expectHelpNames("export --help", {"--vdb", "--mesh", "--mesh-color", "--compression"});
+    expectHelpNames("sample --help", {"--orbit-radius-scale", "--orbit-height-offset", "--orbit-phase", "--frames"});
 }
 
 TEST(CliHelp, NoSubcommandIsAnError)

@@ -1,6 +1,6 @@
 // The learning issue's figure: paint scene0000_00 with the simulated user, propagate, train the
 // forest on the result, then label scene0000_01 (imported from its points and colours; its
-// ground truth is used only to score) with the forest and mean-field (README "Learning").
+// ground truth is used only to score) with the forest and mean-field (docs/performance.md, Learning).
 #include "../TestData.h"
 
 #include "vdbpaint/eval/LabelEvaluation.h"
@@ -65,7 +65,7 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", forestOnly.overallAccuracy,
                 smoothed.overallAccuracy, forestOnly.classAverageAccuracy, smoothed.classAverageAccuracy);
     // The issue asks for >= 0.60 after mean-field, and more than the forest alone; measured
-    // 0.514 (forest) and 0.626 (after mean-field), README "Learning". Deterministic for the seed
+    // 0.514 (forest) and 0.626 (after mean-field), docs/performance.md (Learning). Deterministic for the seed
     // and thread count.
     EXPECT_GE(forestOnly.overallAccuracy, 0.50);
     EXPECT_GE(smoothed.overallAccuracy, 0.60);

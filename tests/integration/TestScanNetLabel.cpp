@@ -1,5 +1,5 @@
 // The labelling figures of the paint-and-propagate issue, on ScanNet scene0000_00 imported at 2 cm
-// with simulated 5 cm dabs on every ground-truth instance (see README "Labelling").
+// with simulated 5 cm dabs on every ground-truth instance (docs/labelling.md).
 #include "../TestData.h"
 
 #include "vdbpaint/eval/LabelEvaluation.h"
@@ -47,7 +47,7 @@ LabelScores labelWithDabs(Scene& scene, int pointsPerDab, MeanFieldMethod method
 TEST(ScanNetLabel, DabsOnEveryInstancePropagateToTheObjects)
 {
     VDBPAINT_REQUIRE_DATA(kScan);
-    // The issue's targets; measured 0.806 and 0.856 (README "Figures").
+    // The issue's targets; measured 0.796 and 0.852 (docs/performance.md, Labelling).
     for (const auto& [pointsPerDab, required] : {std::pair{200, 0.78}, std::pair{100, 0.85}}) {
         Scene scene = importScanNet();
         size_t painted = 0;
@@ -72,7 +72,7 @@ TEST(ScanNetLabel, FastSolverAgreesWithTheReference)
         agree += fast.label->tree().getValue(it.getCoord()) == reference.label->tree().getValue(it.getCoord());
     std::printf("fast vs reference: %.4f of band voxels, %.4f of point voxels agree\n", band.overallAccuracy, double(agree) / total);
     // The issue asks for >= 0.98; measured 0.987 of band voxels with the default 40 isotropic
-    // offsets (README "Figures"; a pseudo-random sample of 24 agreed on 0.934).
+    // offsets (docs/performance.md, Labelling).
     EXPECT_GE(band.overallAccuracy, 0.98);
     EXPECT_GE(double(agree) / total, 0.98);
 }

@@ -53,6 +53,17 @@ std::string inputErrorOf(F f)
     return "";
 }
 
+/// Options for a small sequence: @a frames frames of @a width x @a height, noise seed @a seed.
+SampleOptions smallSample(int frames, int width, int height, uint64_t seed)
+{
+    SampleOptions opts;
+    opts.frames = frames;
+    opts.width = width;
+    opts.height = height;
+    opts.seed = seed;
+    return opts;
+}
+
 } // namespace
 
 TEST(SyntheticScene, RayDownOntoTheFloorHitsZeroWithFloorClassAndUpNormal)
@@ -256,11 +267,7 @@ TEST(SampleSequence, SameSeedGivesIdenticalFilesAndAnotherSeedDiffers)
 {
     vdbpaint::test::TempDir tmp;
     const auto room = SyntheticScene::builtin();
-    SampleOptions opts;
-    opts.frames = 2;
-    opts.width = 80;
-    opts.height = 60;
-    opts.seed = 42;
+    SampleOptions opts = smallSample(2, 80, 60, 42);
     writeSampleSequence(room, tmp.path / "a", opts);
     writeSampleSequence(room, tmp.path / "b", opts);
     opts.seed = 43;
@@ -285,11 +292,7 @@ TEST(SampleSequence, WrittenFilesDecodeToTheRenderedFrame)
 {
     vdbpaint::test::TempDir tmp;
     const auto room = SyntheticScene::builtin();
-    SampleOptions opts;
-    opts.frames = 3;
-    opts.width = 64;
-    opts.height = 48;
-    opts.seed = 7;
+    const SampleOptions opts = smallSample(3, 64, 48, 7);
     writeSampleSequence(room, tmp.path, opts);
 
     const Pose pose = room.cameraPath(3)[2];
