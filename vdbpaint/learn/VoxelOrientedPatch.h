@@ -125,7 +125,13 @@ struct LeafNeighbourhood {
         return ((lx >> log2) << (2 * shift)) | ((ly >> log2) << shift) | (lz >> log2);
     }
     /// The offset in its leaf of local voxel (lx, ly, lz).
-    static int offset(int lx, int ly, int lz) { return int(FeatureLeaf::coordToOffset(openvdb::Coord(lx, ly, lz))); }
+    /// FeatureLeaf::coordToOffset's arithmetic, kept on ints for the hot loop of locateFixed
+    /// (docs/performance.md, Features).
+    static int offset(int lx, int ly, int lz)
+    {
+        constexpr int log2 = int(FeatureLeaf::LOG2DIM), mask = int(FeatureLeaf::DIM) - 1;
+        return ((lx & mask) << (2 * log2)) | ((ly & mask) << log2) | (lz & mask);
+    }
     /// The local coordinates of the voxel at leaf offset @a offset of the centre leaf.
     openvdb::Coord centreVoxel(int offset) const
     {
