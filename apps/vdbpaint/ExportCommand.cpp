@@ -31,11 +31,10 @@ void runExport(const ExportArgs& args)
         fmt::print("wrote {} ({})\n", args.vdb, fmt::join(grids, ", "));
     }
     if (!args.mesh.empty()) {
-        TriangleMesh mesh = extractTriangleMesh(scene);
-        if (args.meshColor == "label") {
-            if (!scene.label) throw InputError(fmt::format("{}: --mesh-color label needs a label grid (run label or predict first)", args.input));
-            colorVerticesByLabel(mesh, scene.classes);
-        }
+        const bool byLabel = args.meshColor == "label";
+        if (byLabel && !scene.label) throw InputError(fmt::format("{}: --mesh-color label needs a label grid (run label or predict first)", args.input));
+        TriangleMesh mesh = extractTriangleMesh(scene, /*withColor=*/!byLabel); // label colours replace the fused ones
+        if (byLabel) colorVerticesByLabel(mesh, scene.classes);
         writePly(args.mesh, mesh, versionString());
         fmt::print("wrote {} ({} vertices, {} triangles{})\n", args.mesh, mesh.points.size(), mesh.triangles.size(),
                    mesh.labels.empty() ? "" : ", per-vertex label");
