@@ -4,6 +4,7 @@
 /// vdbpaint::InputError for bad input, which main() prints and turns into exit status 1.
 
 #include "vdbpaint/label/MeanFieldSolver.h"
+#include "vdbpaint/segment/SurfaceSegmentation.h"
 
 #include <CLI/CLI.hpp>
 #include <string>
@@ -22,9 +23,12 @@ void addEvalCommand(CLI::App& app);
 void addSimulateStrokesCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);
 void addPredictCommand(CLI::App& app);
+void addSegmentCommand(CLI::App& app);
 
 /// --solver (into @a method), --radius, --theta-*, --sigma-*, --theta-bg, --confidence
 /// (defined in LabelCommand.cpp; the predict command shares them).
 void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& method);
+/// --seg-threshold, --seg-colour, --seg-convex, --seg-min (defined in SegmentCommand.cpp).
+void addSegmentationOptions(CLI::App& cmd, SegmentationParams& params);
 
 } // namespace vdbpaint::cli

@@ -27,6 +27,12 @@ void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method)
     cmd.add_option("--sigma-n", p.sigmaN, "Width of the normal kernel, unit-normal difference")->capture_default_str();
     cmd.add_option("--theta-bg", p.thetaBackground, "Cost of a non-background class where nothing is known (eq. 5)")
         ->capture_default_str();
+    cmd.add_option("--theta-seg", p.thetaSegment,
+                   "Weight of the segment-consistency term: voxels are pulled towards the classes their surface segment "
+                   "holds (0: off; the segments are made with the --seg-* options when the volume has none)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    addSegmentationOptions(cmd, p.segmentation);
     cmd.add_option("--stencil", p.fastStencilSize, "Fast solver: neighbourhood offsets sampled (>= 6; the face neighbours and symmetric pairs, chosen to be as isotropic as the full neighbourhood)")
         ->capture_default_str();
     cmd.add_option("--confidence", p.confidence, "Skip voxels at least this sure of their label (adaptive scheduling; > 1 disables)")

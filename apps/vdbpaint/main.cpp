@@ -23,6 +23,7 @@ int main(int argc, char** argv)
     vdbpaint::cli::addSampleCommand(app);
     vdbpaint::cli::addAccuracyCommand(app);
     vdbpaint::cli::addImportCommand(app);
+    vdbpaint::cli::addSegmentCommand(app);
     vdbpaint::cli::addLabelCommand(app);
     vdbpaint::cli::addEvalCommand(app);
     vdbpaint::cli::addSimulateStrokesCommand(app);

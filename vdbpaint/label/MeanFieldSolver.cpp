@@ -5,6 +5,7 @@
 #include "vdbpaint/label/internal/IsotropicStencil.h"
 #include "vdbpaint/label/internal/MeanFieldSchedule.h"
 #include "vdbpaint/label/internal/MessageKernels.h"
+#include "vdbpaint/label/internal/SegmentSupport.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 
 #include <fmt/format.h>
@@ -66,6 +67,7 @@ void checkParams(const MeanFieldParams& params, double voxel)
     if (!(params.thetaP >= 0 && params.thetaA >= 0 && params.thetaN >= 0 && params.thetaBackground >= 0))
         throw InputError("mean-field weights must be >= 0");
     if (params.fastStencilSize < 6) throw InputError("fast stencil size must be >= 6");
+    if (!(params.thetaSegment >= 0)) throw InputError("the segment term's weight must be >= 0");
 }
 
 /// Per stencil offset, its index step in a padded Q block of padding @a padding (see PaddedQFill),
@@ -221,6 +223,7 @@ void MeanFieldSolver::refresh()
     const std::vector<openvdb::CoordBBox> changed = followBand(mScene);
     mNormals = unitNormals(*mScene.sdf);
     rebuildLeaves();
+    linkSegments();
     buildNeighbourTables();
     buildEdges();
     // Leaves whose band changed, and their neighbours, must be recomputed.
@@ -245,6 +248,14 @@ void MeanFieldSolver::rebuildLeaves()
         mLeafIndex.emplace(it->origin(), static_cast<int32_t>(mLeaves.size()));
         mLeaves.push_back(leaf);
     }
+}
+
+void MeanFieldSolver::linkSegments()
+{
+    mSegments.reset();
+    if (!(mParams.thetaSegment > 0)) return;
+    if (!mScene.segment) mScene.segment = segmentSurface(mScene, mParams.segmentation);
+    mSegments = std::make_unique<internal::SegmentSupports>(mScene.segment->tree(), mLeaves);
 }
 
 void MeanFieldSolver::buildNeighbourTables()
@@ -314,7 +325,8 @@ void MeanFieldSolver::forgetClasses(const std::vector<int>& classes)
                 changed = true;
             }
         }
-        if (changed) mLeaves[size_t(record->second)].pending = mLeaves[size_t(record->second)].dirty = true;
+        BandLeaf& band = mLeaves[size_t(record->second)];
+        if (changed) band.pending = band.dirty = band.qChanged = true;
     });
     // Neighbours of forgotten voxels must be recomputed as well.
     for (size_t i = 0; i < mLeaves.size(); ++i)
@@ -341,6 +353,7 @@ MeanFieldStepStats MeanFieldSolver::step(const openvdb::CoordBBox& region) { ret
 
 MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
 {
+    if (mSegments) mSegments->update(mLeaves, static_cast<float>(mParams.tolerance));
     const std::vector<int32_t> scheduled = internal::scheduledLeaves(mLeaves, region);
     if (scheduled.empty()) return {};
     const bool backwards = (mSweeps++ & 1) != 0;
@@ -368,7 +381,9 @@ internal::StepInputs MeanFieldSolver::stepInputs() const
             &mSources,
             mScene.userLabel ? &mScene.userLabel->tree() : nullptr,
             background,
-            static_cast<int>(std::ceil(mParams.confidence * 255.0))};
+            static_cast<int>(std::ceil(mParams.confidence * 255.0)),
+            mSegments.get(),
+            static_cast<float>(mParams.thetaSegment)};
 }
 
 void MeanFieldSolver::writeLabels()

@@ -59,9 +59,15 @@
 /// not dirty, voxels whose top probability is at least @c confidence are skipped (the paper's
 /// heuristic). step(region) restricts a step to the leaves meeting an index-space box (a stroke's
 /// neighbourhood, a view frustum's bounds).
+///
+/// Segments (optional, @c thetaSegment > 0): a band voxel of a surface segment (scene.segment,
+/// segment/SurfaceSegmentation.h) gains theta_s times the mean Q of its segment's band voxels for
+/// each non-background class, the mean-field message of a Potts potential over the segment (see
+/// internal/SegmentSupport.h): labels fill the segments they reach and stop at their borders.
 
 #include "vdbpaint/label/Unary.h"
 #include "vdbpaint/scene/Scene.h"
+#include "vdbpaint/segment/SurfaceSegmentation.h"
 
 #include <memory>
 #include <unordered_map>
@@ -73,6 +79,7 @@ namespace internal {
 struct BandLeaf;
 struct StencilOffset;
 struct StepInputs;
+class SegmentSupports;
 } // namespace internal
 
 enum class MeanFieldMethod { Reference, Fast };
@@ -91,6 +98,10 @@ struct MeanFieldParams {
     int fastStencilSize = 40;   ///< Fast: number of stencil offsets (>= 6); more: closer to the reference, slower
     double tolerance = 0.02;    ///< converged when no label changes and no Q_i(l) moves by more
     bool vectorised = true;     ///< AVX-512 messages where the CPU has them; the results are identical either way
+    /// Weight of the segment-consistency term (see below); 0 disables it. When it is on and the
+    /// scene has no segment grid, the solver makes one with @c segmentation.
+    double thetaSegment = 0.0;
+    SegmentationParams segmentation;
 };
 
 struct MeanFieldStepStats {
@@ -158,6 +169,8 @@ private:
     void buildNeighbourTables();
     /// Recomputes every band voxel's cached lambda_ij (see BandLeaf::edges).
     void buildEdges();
+    /// The segment term's supports over the leaf records (none when it is off).
+    void linkSegments();
 
     Scene& mScene;
     MeanFieldParams mParams;
@@ -176,6 +189,7 @@ private:
     std::unordered_map<openvdb::Coord, int32_t> mLeafIndex; ///< leaf origin -> index in mLeaves
     std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
     std::vector<const int64_t*> mNeighbourQ; ///< the same positions' Q buffers as steps read them
+    std::unique_ptr<internal::SegmentSupports> mSegments;
 };
 
 } // namespace vdbpaint

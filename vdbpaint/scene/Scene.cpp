@@ -9,11 +9,25 @@
 #include <openvdb/io/Archive.h>
 #include <openvdb/io/Stream.h>
 
+#include <array>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <mutex>
 
 namespace vdbpaint {
+
+namespace {
+/// The Int32 grids of a scene by their names in the file.
+const std::array<std::pair<const char*, openvdb::Int32Grid::Ptr Scene::*>, 6> kLabelGrids{{
+    {"label", &Scene::label},
+    {"user_label", &Scene::userLabel},
+    {"gt_label", &Scene::gtLabel},
+    {"gt_instance", &Scene::gtInstance},
+    {"forest_label", &Scene::forestLabel},
+    {"segment", &Scene::segment},
+}};
+} // namespace
 
 const char* versionString() { return "vdbpaint 0.1.0"; }
 
@@ -45,8 +59,8 @@ Scene::Scene(double voxelSize, double truncation)
 openvdb::Index64 Scene::memoryBytes() const
 {
     openvdb::Index64 bytes = sdf->memUsage() + weight->memUsage() + color->memUsage();
-    for (const auto& g : {label, userLabel, gtLabel, gtInstance, forestLabel})
-        if (g) bytes += g->memUsage();
+    for (const auto& [name, member] : kLabelGrids)
+        if (this->*member) bytes += (this->*member)->memUsage();
     if (labelQ) bytes += labelQ->memUsage();
     return bytes;
 }
@@ -133,8 +147,8 @@ void Scene::save(const std::filesystem::path& file) const
     meta.insertMeta("vdbpaint_truncation", openvdb::DoubleMetadata(mTruncation));
     meta.insertMeta("vdbpaint_classes", openvdb::StringMetadata(classes.toText()));
     openvdb::GridPtrVec grids{sdf, weight, color};
-    for (const auto& g : {label, userLabel, gtLabel, gtInstance, forestLabel})
-        if (g) grids.push_back(g);
+    for (const auto& [name, member] : kLabelGrids)
+        if (this->*member) grids.push_back(this->*member);
     if (labelQ) grids.push_back(labelQ);
     writeVdbAtomically(file, grids, meta);
 }
@@ -145,17 +159,13 @@ Scene Scene::load(const std::filesystem::path& file)
     openvdb::GridPtrVecPtr grids = readVdb(file, &meta);
     openvdb::FloatGrid::Ptr sdf, weight;
     openvdb::Vec3fGrid::Ptr color;
-    openvdb::Int32Grid::Ptr label, userLabel, gtLabel, gtInstance, forestLabel;
+    std::map<std::string, openvdb::Int32Grid::Ptr> labelGrids;
     openvdb::Int64Grid::Ptr labelQ;
     for (auto& g : *grids) {
         if (g->getName() == "sdf") sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         else if (g->getName() == "weight") weight = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         else if (g->getName() == "color") color = openvdb::gridPtrCast<openvdb::Vec3fGrid>(g);
-        else if (g->getName() == "label") label = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
-        else if (g->getName() == "user_label") userLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
-        else if (g->getName() == "gt_label") gtLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
-        else if (g->getName() == "gt_instance") gtInstance = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
-        else if (g->getName() == "forest_label") forestLabel = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+        else if (auto int32 = openvdb::gridPtrCast<openvdb::Int32Grid>(g)) labelGrids[g->getName()] = int32;
         else if (g->getName() == "label_q") labelQ = openvdb::gridPtrCast<openvdb::Int64Grid>(g);
     }
     if (!sdf) throw InputError(fmt::format("{}: not a vdbpaint scene (no float grid named 'sdf')", file.string()));
@@ -177,11 +187,8 @@ Scene Scene::load(const std::filesystem::path& file)
         openvdb::tools::foreach(scene.weight->beginValueOn(), [](const openvdb::FloatGrid::ValueOnIter& it) { it.setValue(1.0f); });
     }
     if (color) scene.color = color;
-    scene.label = label;
-    scene.userLabel = userLabel;
-    scene.gtLabel = gtLabel;
-    scene.gtInstance = gtInstance;
-    scene.forestLabel = forestLabel;
+    for (const auto& [name, member] : kLabelGrids)
+        if (auto it = labelGrids.find(name); it != labelGrids.end()) scene.*member = it->second;
     scene.labelQ = labelQ;
     if (auto m = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
         std::istringstream text(m->value());
@@ -189,8 +196,8 @@ Scene Scene::load(const std::filesystem::path& file)
     }
     scene.weight->setTransform(scene.mTransform);
     scene.color->setTransform(scene.mTransform);
-    for (const auto& g : {scene.label, scene.userLabel, scene.gtLabel, scene.gtInstance, scene.forestLabel})
-        if (g) g->setTransform(scene.mTransform);
+    for (const auto& [name, member] : kLabelGrids)
+        if (scene.*member) (scene.*member)->setTransform(scene.mTransform);
     if (scene.labelQ) scene.labelQ->setTransform(scene.mTransform);
     return scene;
 }

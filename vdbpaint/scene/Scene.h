@@ -8,7 +8,7 @@
 /// - "weight" FloatGrid: accumulated fusion weight (unitless, capped), background 0.
 /// - "color"  Vec3fGrid: RGB in 0..1, background 0.
 /// The three share one topology; operators work leaf by leaf over "sdf" and probe the others.
-/// - "label", "user_label", "gt_label", "gt_instance", "forest_label" Int32Grid and "label_q"
+/// - "label", "user_label", "gt_label", "gt_instance", "forest_label", "segment" Int32Grid and "label_q"
 ///   Int64Grid: see below.
 /// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_voxel_size", "vdbpaint_truncation",
 /// "vdbpaint_classes" (ClassTable::toText()).
@@ -41,6 +41,7 @@ public:
     openvdb::Int32Grid::Ptr gtLabel;    ///< "gt_label": ground truth from an imported scan (evaluation only)
     openvdb::Int32Grid::Ptr gtInstance; ///< "gt_instance": ground-truth instance ids (evaluation only)
     openvdb::Int32Grid::Ptr forestLabel;///< "forest_label": the forest's most probable class (eq. 9 before mean-field)
+    openvdb::Int32Grid::Ptr segment;    ///< "segment": surface segment ids, 1.. (segment/SurfaceSegmentation.h); 0 = none
     /// "label_q": the mean-field marginals Q, kept between calls (see scene/ClassDistribution.h for
     /// the packing: the top 4 classes of each voxel with 8-bit probabilities in one int64).
     openvdb::Int64Grid::Ptr labelQ;

@@ -45,12 +45,14 @@ struct BandLeaf {
     QLeaf* q = nullptr;
     const Vec3Leaf* color = nullptr;
     const Vec3Leaf* normal = nullptr;
+    const LabelLeaf* segment = nullptr; ///< scene.segment's leaf here, when the segment term is on
     /// Cached pairwise weights: for the k-th band voxel of the leaf (in offset order), the stencil
     /// offsets' encoded lambda_ij at [k * stencil size, (k + 1) * stencil size).
     std::vector<uint8_t> edges;
     int bandCount = 0;
     bool pending = true; ///< its inputs changed since it was last computed
     bool dirty = true;   ///< edited or new: no confidence skipping
+    bool qChanged = true; ///< its Q changed since the segment supports were last updated
 };
 
 } // namespace vdbpaint::internal

@@ -111,7 +111,10 @@ LeafOutcome sweepLeaf(const StepInputs& in, const BandLeaf& leaf, bool backwards
             ++outcome.updated;
             const VoxelStencil stencil{padded + paddedIndex(n, in.padding), in.paddedOffsets,
                                        leaf.edges.data() + size_t(k) * size_t(in.stencilSize), in.stencilSize};
-            result = in.update(stencil, covered.isOn(n) ? scratch.unary[n] : in.background, scratch);
+            const UnaryCosts& unary = covered.isOn(n) ? scratch.unary[n] : in.background;
+            const int32_t segment = leaf.segment && in.segments ? leaf.segment->getValue(n) : 0;
+            result = segment > 0 ? in.update(stencil, withSegmentShare(unary, in.segments->share(segment), in.thetaSegment), scratch)
+                                 : in.update(stencil, unary, scratch);
         }
         if (result == old) return;
         outcome.changed = true;
@@ -185,6 +188,7 @@ MeanFieldStepStats finishStep(std::vector<BandLeaf>& leaves, const std::vector<i
     }
     for (size_t s = 0; s < scheduled.size(); ++s) {
         if (!outcomes[s].changed) continue;
+        leaves[size_t(scheduled[s])].qChanged = true;
         for (size_t t = 0; t < cells; ++t)
             if (const int32_t n = neighbourLeaves[size_t(scheduled[s]) * cells + t]; n >= 0) leaves[size_t(n)].pending = true;
     }

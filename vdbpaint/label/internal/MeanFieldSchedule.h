@@ -20,6 +20,7 @@
 
 #include "vdbpaint/label/MeanFieldSolver.h"
 #include "vdbpaint/label/internal/BandLeaf.h"
+#include "vdbpaint/label/internal/SegmentSupport.h"
 #include "vdbpaint/label/internal/VoxelUpdate.h"
 
 #include <memory>
@@ -42,6 +43,8 @@ struct StepInputs {
     const openvdb::Int32Tree* userTree; ///< user labels (eq. 6), clamped; null: none
     UnaryCosts background;              ///< eq. (5): the unary where no source covers a voxel
     int quantumConfident;               ///< confidence skipping: top-class quanta at least this are left alone
+    const SegmentSupports* segments;    ///< the segment term's supports; null: off
+    float thetaSegment;                 ///< its weight
 };
 
 /// What the sweep of one leaf did.
