@@ -30,14 +30,15 @@ struct GraphEdge {
     bool operator<(const GraphEdge& o) const { return weight != o.weight ? weight < o.weight : a != o.a ? a < o.a : b < o.b; }
 };
 
-/// The 13 of the 26 neighbour offsets that come after the voxel (each edge is made once).
+/// The 9 of the 18 face and edge neighbour offsets that come after the voxel (each edge is made
+/// once; the 8 corner neighbours would add 40 % more edges to sort).
 std::vector<openvdb::Coord> forwardOffsets()
 {
     std::vector<openvdb::Coord> offsets;
     for (int dx = -1; dx <= 1; ++dx)
         for (int dy = -1; dy <= 1; ++dy)
             for (int dz = -1; dz <= 1; ++dz)
-                if (openvdb::Coord(0) < openvdb::Coord(dx, dy, dz)) offsets.emplace_back(dx, dy, dz);
+                if (openvdb::Coord(0) < openvdb::Coord(dx, dy, dz) && std::abs(dx) + std::abs(dy) + std::abs(dz) <= 2) offsets.emplace_back(dx, dy, dz);
     return offsets;
 }
 

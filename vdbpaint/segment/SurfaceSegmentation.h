@@ -9,7 +9,7 @@
 /// @endcode
 ///
 /// The vertices are the surface voxels (active sdf voxels with |sdf| <= one voxel, those a brush
-/// paints); the edges join each to its 26 neighbours among them. An edge's weight is
+/// paints); the edges join each to its 18 face and edge neighbours among them. An edge's weight is
 ///   w = (1 - n_i . n_j) c + colourWeight |a_i - a_j|,
 /// n the unit normal (the sdf gradient from observed voxels: bandSdfGradient), a the RGB colour (0..1), and c = 1 on concave creases but
 /// @c convexFactor (< 1) on convex ones (Stein et al. 2014: objects meet the surfaces they stand on
