@@ -20,11 +20,13 @@ void addImportCommand(CLI::App& app);
 void addLabelCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
 void addSimulateStrokesCommand(CLI::App& app);
+void addSimulateSessionCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);
 void addPredictCommand(CLI::App& app);
 
-/// --solver (into @a method), --radius, --theta-*, --sigma-*, --theta-bg, --confidence
-/// (defined in LabelCommand.cpp; the predict command shares them).
-void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& method);
+/// --solver (into @a method), --radius (named @a radiusOption where a command's --radius means
+/// something else), --theta-*, --sigma-*, --theta-bg, --confidence (defined in LabelCommand.cpp;
+/// predict and simulate-session share them).
+void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& method, const std::string& radiusOption = "--radius");
 
 } // namespace vdbpaint::cli

@@ -13,12 +13,12 @@
 namespace vdbpaint::cli {
 
 /// The mean-field options shared by every command that runs the solver.
-void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method)
+void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method, const std::string& radiusOption)
 {
     cmd.add_option("--solver", method, "fast (sampled neighbourhood) or reference (every neighbour within the radius)")
         ->check(CLI::IsMember({"fast", "reference"}))
         ->capture_default_str();
-    cmd.add_option("--radius", p.radius, "Neighbourhood radius, metres")->capture_default_str();
+    cmd.add_option(radiusOption, p.radius, "Neighbourhood radius, metres")->capture_default_str();
     cmd.add_option("--theta-p", p.thetaP, "Weight of the position kernel (eq. 4)")->capture_default_str();
     cmd.add_option("--theta-a", p.thetaA, "Weight of the colour kernel (eq. 4)")->capture_default_str();
     cmd.add_option("--theta-n", p.thetaN, "Weight of the normal kernel (eq. 4)")->capture_default_str();
@@ -33,6 +33,25 @@ void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method)
         ->capture_default_str();
 }
 
+namespace {
+/// "converged after 12 iterations, ..." for one solve; for a replayed session (several), the
+/// count, how many converged and the iterations in all, then the last.
+std::string describeSolves(const std::vector<ConvergenceStats>& solves)
+{
+    const ConvergenceStats& last = solves.back();
+    std::string text = fmt::format("{} after {} iterations, {:.1f} ms per iteration (median), {} labels changed in the last",
+                                   last.converged ? "converged" : "stopped", last.iterations, last.msPerIteration,
+                                   last.lastChangedLabels);
+    if (solves.size() == 1) return text;
+    int iterations = 0, converged = 0;
+    for (const ConvergenceStats& s : solves) {
+        iterations += s.iterations;
+        converged += s.converged ? 1 : 0;
+    }
+    return fmt::format("{} solves ({} converged), {} iterations in all; the last {}", solves.size(), converged, iterations, text);
+}
+} // namespace
+
 void addLabelCommand(CLI::App& app)
 {
     struct Args {
@@ -45,7 +64,7 @@ void addLabelCommand(CLI::App& app)
         "label", "Apply paint/erase/enclose strokes and propagate them with mean-field (writes user_label, label, label_q)");
     cmd->add_option("SCENE", args->input, "Scene volume from fuse or import")->required();
     cmd->add_option("--classes", args->classes, "Class table file (id name [r g b] per line); default: the scene's own");
-    cmd->add_option("--strokes", args->strokes, "Strokes file (paint/erase/enclose lines)")->required();
+    cmd->add_option("--strokes", args->strokes, "Strokes file (paint/erase/enclose lines; solve lines run mean-field there)")->required();
     cmd->add_option("-o,--output", args->output, "Output volume")->required();
     cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations")
         ->check(CLI::PositiveNumber)
@@ -59,24 +78,16 @@ void addLabelCommand(CLI::App& app)
         const std::vector<Stroke> strokes = readStrokeFile(args->strokes, scene.classes);
         args->params.method = args->method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
         MeanFieldSolver solver(scene, args->params);
-        size_t painted = 0;
-        for (const Stroke& s : strokes) {
-            const UserLabelEdit edit = applyStroke(scene, solver, s);
-            painted += edit.changes.size();
-        }
-        spdlog::info("{} strokes, {} user-label voxels changed; {} band voxels, {} stencil offsets", strokes.size(), painted,
-                     solver.bandVoxelCount(), solver.stencilSize());
+        spdlog::info("{} strokes; {} band voxels, {} stencil offsets", strokes.size(), solver.bandVoxelCount(), solver.stencilSize());
         ProgressBar bar("mean-field");
-        const ConvergenceStats stats = solveToConvergence(solver, args->iterations, [&](int i, const MeanFieldStepStats& s) {
+        const ReplayStats stats = replayStrokes(scene, solver, strokes, args->iterations, [&](int i, const MeanFieldStepStats& s) {
             bar.update(size_t(i), size_t(args->iterations), fmt::format("{} labels changed", s.changedLabels));
         });
         bar.finish();
         solver.writeLabels();
         scene.save(args->output);
-        fmt::print("{} after {} iterations, {:.1f} ms per iteration (median), {} labels changed in the last; "
-                   "Q {:.1f} bytes per band voxel; wrote {}\n",
-                   stats.converged ? "converged" : "stopped", stats.iterations, stats.msPerIteration, stats.lastChangedLabels,
-                   solver.qBytesPerVoxel(), args->output);
+        spdlog::info("{} user-label voxels changed", stats.changedVoxels);
+        fmt::print("{}; Q {:.1f} bytes per band voxel; wrote {}\n", describeSolves(stats.solves), solver.qBytesPerVoxel(), args->output);
     });
 }
 

@@ -26,6 +26,7 @@ int main(int argc, char** argv)
     vdbpaint::cli::addLabelCommand(app);
     vdbpaint::cli::addEvalCommand(app);
     vdbpaint::cli::addSimulateStrokesCommand(app);
+    vdbpaint::cli::addSimulateSessionCommand(app);
     vdbpaint::cli::addTrainCommand(app);
     vdbpaint::cli::addPredictCommand(app);
     app.parse_complete_callback([&] { spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info); });

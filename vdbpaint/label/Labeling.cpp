@@ -44,6 +44,7 @@ UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& s
     case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
+    case Stroke::Kind::Solve: break; // a marker for replayStrokes
     }
     solver.forgetClasses(classesLosingLabels(edit, true));
     solver.markDirty(edit.bounds());
@@ -72,6 +73,19 @@ ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,
         result.msPerIteration = ms[ms.size() / 2];
     }
     return result;
+}
+
+ReplayStats replayStrokes(Scene& scene, MeanFieldSolver& solver, const std::vector<Stroke>& strokes, int maxIterations,
+                          const std::function<void(int, const MeanFieldStepStats&)>& onStep)
+{
+    ReplayStats stats;
+    for (const Stroke& s : strokes) {
+        if (s.kind == Stroke::Kind::Solve) stats.solves.push_back(solveToConvergence(solver, maxIterations, onStep));
+        else stats.changedVoxels += applyStroke(scene, solver, s).changes.size();
+    }
+    if (strokes.empty() || strokes.back().kind != Stroke::Kind::Solve)
+        stats.solves.push_back(solveToConvergence(solver, maxIterations, onStep));
+    return stats;
 }
 
 } // namespace vdbpaint

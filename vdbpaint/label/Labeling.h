@@ -8,12 +8,14 @@
 #include "vdbpaint/label/UserLabels.h"
 
 #include <functional>
+#include <vector>
 
 namespace vdbpaint {
 
 /// Applies @a stroke: paint and erase edit scene.userLabel (the returned edit undoes it) and mark
 /// their neighbourhood dirty; enclose adds its unary source (eq. 7-8) to @a solver.
-/// @a keep (optional) limits paint and erase to the voxels it accepts (see paintUserLabels).
+/// @a keep (optional) limits paint and erase to the voxels it accepts (see paintUserLabels). A solve
+/// marker changes nothing (replayStrokes runs the solver there).
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep = {});
 /// Undoes / redoes a paint or erase edit in the user labels and in what the solver propagated
 /// from them (classes that lose user labels are re-grown from the strokes that remain).
@@ -31,5 +33,17 @@ struct ConvergenceStats {
 /// @a onStep (optional) sees each step's number and stats, e.g. for progress.
 ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,
                                     const std::function<void(int, const MeanFieldStepStats&)>& onStep = {});
+
+struct ReplayStats {
+    size_t changedVoxels = 0;              ///< user-label voxels the paint and erase strokes changed
+    std::vector<ConvergenceStats> solves;  ///< one per solve, in order
+};
+
+/// Applies @a strokes in order, solving to convergence (at most @a maxIterations steps, @a onStep
+/// as above) at each solve marker and after the last stroke unless the list ends with a marker:
+/// a list without markers (an empty one too) is solved once, at the end. What `vdbpaint label`
+/// does with a strokes file, so that a simulated session replays exactly.
+ReplayStats replayStrokes(Scene& scene, MeanFieldSolver& solver, const std::vector<Stroke>& strokes, int maxIterations,
+                          const std::function<void(int, const MeanFieldStepStats&)>& onStep = {});
 
 } // namespace vdbpaint

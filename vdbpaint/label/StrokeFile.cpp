@@ -124,6 +124,14 @@ Stroke parseEnclose(const Line& line, const ClassTable& classes, const std::file
     return s;
 }
 
+Stroke parseSolve(const Line& line)
+{
+    if (line.fields.size() != 1) line.fail("solve takes no arguments");
+    Stroke s;
+    s.kind = Stroke::Kind::Solve;
+    return s;
+}
+
 } // namespace
 
 std::vector<Stroke> parseStrokes(std::istream& in, const std::string& source, const ClassTable& classes,
@@ -143,7 +151,8 @@ std::vector<Stroke> parseStrokes(std::istream& in, const std::string& source, co
         if (keyword == "paint") s = parsePaint(line, classes);
         else if (keyword == "erase") s = parseErase(line);
         else if (keyword == "enclose") s = parseEnclose(line, classes, baseDir);
-        else line.fail(fmt::format("unknown stroke '{}' (known: paint, erase, enclose)", keyword));
+        else if (keyword == "solve") s = parseSolve(line);
+        else line.fail(fmt::format("unknown stroke '{}' (known: paint, erase, enclose, solve)", keyword));
         s.line = number;
         strokes.push_back(std::move(s));
     }
@@ -162,6 +171,7 @@ std::vector<Stroke> readStrokeFile(const std::filesystem::path& file, const Clas
 std::string formatStroke(const Stroke& stroke)
 {
     // fmt's "{}" is the shortest text that reads back as the same double.
+    if (stroke.kind == Stroke::Kind::Solve) return "solve";
     std::string text;
     if (stroke.kind == Stroke::Kind::Paint) text = fmt::format("paint {} {}", stroke.classId, stroke.radius);
     else if (stroke.kind == Stroke::Kind::Erase) text = fmt::format("erase {}", stroke.radius);

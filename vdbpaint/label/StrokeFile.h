@@ -9,6 +9,8 @@
 /// - `enclose <class-id> <pose-file> <fx,fy,cx,cy> <width>x<height> u v u v ...`: a polygon (>= 3
 ///   points, pixels) in the image of the camera at the pose (a 4x4 camera-to-world file, relative
 ///   paths resolved against the strokes file's folder): the paper's enclose gesture (eq. 7-8).
+/// - `solve`: run mean-field to convergence here (a replayed session solves where it did; without
+///   solve lines, or after strokes that follow the last, `vdbpaint label` solves at the end).
 
 #include "vdbpaint/core/Camera.h"
 #include "vdbpaint/scene/ClassTable.h"
@@ -22,7 +24,7 @@
 namespace vdbpaint {
 
 struct Stroke {
-    enum class Kind { Paint, Erase, Enclose };
+    enum class Kind { Paint, Erase, Enclose, Solve }; ///< Solve: a marker (replayStrokes, Labeling.h)
     Kind kind = Kind::Paint;
     int classId = 0;                        ///< Paint, Enclose
     double radius = 0.0;                    ///< Paint, Erase; metres, > 0
@@ -42,7 +44,7 @@ std::vector<Stroke> parseStrokes(std::istream& in, const std::string& source, co
 /// @throw InputError naming the file when it cannot be read or a line is bad.
 std::vector<Stroke> readStrokeFile(const std::filesystem::path& file, const ClassTable& classes);
 
-/// One paint/erase line in the format above, without the newline; numbers as the shortest text
+/// One paint, erase or solve line in the format above, without the newline; numbers as the shortest text
 /// that reads back exactly (e.g. for simulate-strokes). @throw InputError for enclose
 /// strokes, which refer to a pose file.
 std::string formatStroke(const Stroke& stroke);

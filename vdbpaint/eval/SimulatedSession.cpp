@@ -1,0 +1,233 @@
+#include "vdbpaint/eval/SimulatedSession.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/Suggestions.h"
+#include "vdbpaint/label/VoxelRegions.h"
+
+#include <fmt/format.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <set>
+
+namespace vdbpaint {
+
+namespace {
+
+using openvdb::Coord;
+
+struct GtVoxel {
+    Coord ijk;
+    int32_t label;
+};
+
+/// Whether a voxel is one a brush paints: an active sdf voxel with |sdf| <= one voxel.
+class SurfaceTest {
+public:
+    explicit SurfaceTest(const Scene& scene) : mSdf(scene.sdf->getConstAccessor()), mVoxel(float(scene.voxelSize())) {}
+    bool operator()(const Coord& ijk)
+    {
+        float v = 0;
+        return mSdf.probeValue(ijk, v) && std::abs(v) <= mVoxel;
+    }
+
+private:
+    openvdb::FloatGrid::ConstAccessor mSdf;
+    float mVoxel;
+};
+
+/// The ground-truth voxels (gt != 0) a brush can paint, in tree order.
+std::vector<GtVoxel> paintableGroundTruth(const Scene& scene, const openvdb::Int32Grid& gt)
+{
+    SurfaceTest surface(scene);
+    std::vector<GtVoxel> out;
+    for (auto leaf = gt.tree().cbeginLeaf(); leaf; ++leaf)
+        for (auto it = leaf->cbeginValueOn(); it; ++it)
+            if (*it != 0 && surface(it.getCoord())) out.push_back({it.getCoord(), *it});
+    return out;
+}
+
+Stroke dabAt(const openvdb::Vec3d& position, int classId, double radius)
+{
+    Stroke dab;
+    dab.kind = Stroke::Kind::Paint;
+    dab.classId = classId;
+    dab.radius = radius;
+    dab.points = {Eigen::Vector3d(position.x(), position.y(), position.z())};
+    return dab;
+}
+
+/// One dab at the most interior paintable voxel of each of the largest wrong regions.
+std::vector<Stroke> correctiveDabs(const Scene& scene, const openvdb::Int32Grid& gt, const SessionParams& params)
+{
+    // Keys: the gt class where the label is wrong, 0 where right; the gt voxels are the domain.
+    openvdb::Int32Grid::Ptr keys = gt.deepCopy();
+    openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(keys->tree());
+    leaves.foreach([&](openvdb::Int32Tree::LeafNodeType& leaf, size_t) {
+        const auto* label = scene.label ? scene.label->tree().probeConstLeaf(leaf.origin()) : nullptr;
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            if (*it == 0) it.setValueOff();
+            else if (label && label->isValueOn(it.pos()) && label->getValue(it.pos()) == *it) it.setValue(0);
+        }
+    });
+    SurfaceTest surface(scene);
+    std::vector<Stroke> dabs;
+    for (const VoxelRegion& r : findVoxelRegions(*keys, scene.sdf.get(), nullptr, std::ref(surface))) {
+        if (dabs.size() >= size_t(params.perRound)) break;
+        dabs.push_back(dabAt(scene.transform()->indexToWorld(r.interior), r.key, params.radius));
+    }
+    return dabs;
+}
+
+/// Uniform in 0..n-1 by rejection: unlike std::uniform_int_distribution, the same on every
+/// standard library (as in SimulatedUser.cpp).
+uint64_t uniformBelow(std::mt19937_64& rng, uint64_t n)
+{
+    const uint64_t max = std::numeric_limits<uint64_t>::max();
+    const uint64_t limit = max - max % n;
+    uint64_t x;
+    do x = rng();
+    while (x >= limit);
+    return x % n;
+}
+
+std::vector<Stroke> randomDabs(const Scene& scene, const std::vector<GtVoxel>& paintable, std::mt19937_64& rng,
+                               const SessionParams& params)
+{
+    std::vector<Stroke> dabs;
+    for (int i = 0; i < params.perRound && !paintable.empty(); ++i) {
+        const GtVoxel& v = paintable[uniformBelow(rng, paintable.size())];
+        dabs.push_back(dabAt(scene.transform()->indexToWorld(v.ijk), v.label, params.radius));
+    }
+    return dabs;
+}
+
+/// The class of the ground-truth voxel nearest @a ijk within 2 voxels (the smaller offset among
+/// equals), 0 when there is none.
+int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk)
+{
+    static const std::vector<Coord> offsets = [] {
+        std::vector<Coord> out;
+        for (int x = -2; x <= 2; ++x)
+            for (int y = -2; y <= 2; ++y)
+                for (int z = -2; z <= 2; ++z)
+                    if (x * x + y * y + z * z <= 4) out.emplace_back(x, y, z);
+        std::stable_sort(out.begin(), out.end(), [](const Coord& a, const Coord& b) { return a.asVec3d().lengthSqr() < b.asVec3d().lengthSqr(); });
+        return out;
+    }();
+    for (const Coord& o : offsets)
+        if (int32_t v = 0; gt.probeValue(ijk + o, v) && v != 0) return v;
+    return 0;
+}
+
+/// Paints the suggested spots one after the other (each call sees the dabs before it).
+std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const openvdb::Int32Grid& gt, const SessionParams& params)
+{
+    openvdb::Int32Grid::ConstAccessor truth = gt.getConstAccessor();
+    SuggestionParams suggest;
+    suggest.radius = params.radius;
+    std::set<Coord> passed; // spots without ground truth nearby
+    std::vector<Stroke> dabs;
+    while (dabs.size() < size_t(params.perRound)) {
+        bool painted = false;
+        for (const Suggestion& s : suggestPaintSpots(scene, suggest, std::numeric_limits<size_t>::max())) {
+            if (passed.count(s.ijk)) continue;
+            const int cls = nearestGroundTruth(truth, s.ijk);
+            if (cls == 0) {
+                passed.insert(s.ijk);
+                continue;
+            }
+            dabs.push_back(dabAt(s.position, cls, params.radius));
+            applyStroke(scene, solver, dabs.back());
+            painted = true;
+            break;
+        }
+        if (!painted) break;
+    }
+    return dabs;
+}
+
+void checkParams(const Scene& scene, const openvdb::Int32Grid& gt, const SessionParams& p)
+{
+    if (p.rounds < 1) throw InputError(fmt::format("rounds must be at least 1, got {}", p.rounds));
+    if (p.perRound < 1) throw InputError(fmt::format("dabs per round must be at least 1, got {}", p.perRound));
+    if (!(p.radius > 0) || !std::isfinite(p.radius)) throw InputError(fmt::format("dab radius must be positive, got {}", p.radius));
+    if (p.maxIterations < 1) throw InputError(fmt::format("iterations must be at least 1, got {}", p.maxIterations));
+    if (scene.classes.size() < 2) throw InputError("the scene has no classes to paint");
+    for (auto it = gt.cbeginValueOn(); it; ++it)
+        if (*it != 0 && !scene.classes.contains(*it))
+            throw InputError(fmt::format("ground-truth class {} is not in the class table", *it));
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+} // namespace
+
+std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& groundTruth, const SessionParams& params,
+                                        const MeanFieldParams& meanField,
+                                        const std::function<void(const SessionRound&, const std::vector<Stroke>&)>& onRound)
+{
+    checkParams(scene, groundTruth, params);
+    auto start = std::chrono::steady_clock::now();
+    MeanFieldSolver solver(scene, meanField);
+    const std::vector<GtVoxel> paintable = paintableGroundTruth(scene, groundTruth);
+    std::mt19937_64 rng(params.seed);
+    std::vector<Stroke> strokes;
+    SessionRound row;
+    solver.writeLabels();
+    row.scores = evaluateLabels(*scene.label, groundTruth);
+    row.seconds = secondsSince(start);
+    if (onRound) onRound(row, strokes);
+    while (row.round < params.rounds && row.scores.correct < row.scores.evaluated) {
+        start = std::chrono::steady_clock::now();
+        std::vector<Stroke> dabs;
+        if (params.user == SessionUser::Guided) dabs = guidedDabs(scene, solver, groundTruth, params);
+        else {
+            dabs = params.user == SessionUser::Random ? randomDabs(scene, paintable, rng, params) : correctiveDabs(scene, groundTruth, params);
+            for (const Stroke& d : dabs) applyStroke(scene, solver, d);
+        }
+        if (dabs.empty()) break;
+        ++row.round;
+        row.dabs = dabs.size();
+        row.strokes += dabs.size();
+        row.solve = solveToConvergence(solver, params.maxIterations);
+        solver.writeLabels();
+        row.scores = evaluateLabels(*scene.label, groundTruth);
+        strokes.insert(strokes.end(), dabs.begin(), dabs.end());
+        strokes.emplace_back().kind = Stroke::Kind::Solve;
+        row.seconds = secondsSince(start);
+        if (onRound) onRound(row, strokes);
+    }
+    return strokes;
+}
+
+ObjectClasses objectClasses(const Scene& scene)
+{
+    if (!scene.gtInstance) throw InputError("the scene has no gt_instance grid (import a labelled scan)");
+    std::set<int32_t> ids;
+    for (auto it = scene.gtInstance->cbeginValueOn(); it; ++it)
+        if (*it != 0) ids.insert(*it);
+    if (ids.size() > size_t(ClassTable::kMaxId))
+        throw InputError(fmt::format("{} ground-truth objects, but class ids are 8 bits: at most {} objects", ids.size(), ClassTable::kMaxId));
+    ObjectClasses out;
+    out.instanceIds.assign(ids.begin(), ids.end());
+    for (const int32_t id : out.instanceIds) out.classes.add(fmt::format("object_{}", id));
+    out.objects = scene.gtInstance->deepCopy();
+    out.objects->setName("gt_object");
+    openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(out.objects->tree());
+    leaves.foreach([&](openvdb::Int32Tree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.beginValueOn(); it; ++it)
+            if (*it != 0)
+                it.setValue(int32_t(std::lower_bound(out.instanceIds.begin(), out.instanceIds.end(), *it) - out.instanceIds.begin()) + 1);
+    });
+    return out;
+}
+
+} // namespace vdbpaint
