@@ -75,7 +75,7 @@ TEST(StrokeFile, EveryBadLineNamesFileLineAndProblem)
     writePose(tmp.path / "pose.txt", 0.0);
     const std::string poly = " 1 2 3 4 5 6";
     const std::vector<std::pair<std::string, std::string>> cases = {
-        {"smudge 1 0.05 1 2 3", "unknown stroke 'smudge' (known: paint, erase, enclose)"},
+        {"smudge 1 0.05 1 2 3", "unknown stroke 'smudge' (known: paint, erase, enclose, solve)"},
         {"paint 1 0.05", "paint needs"},
         {"paint 1 0.05 1 2", "paint needs"},
         {"paint 1 0.05 1 2 3 4", "paint needs"},
@@ -161,4 +161,21 @@ TEST(StrokeFile, FormatRoundTripsExactly)
     Stroke enclose;
     enclose.kind = Stroke::Kind::Enclose;
     EXPECT_THROW(formatStroke(enclose), InputError);
+}
+
+TEST(StrokeFile, SolveLinesParseAndFormatAndTakeNoArguments)
+{
+    const std::vector<Stroke> strokes = parse("paint 1 0.05 0 0 0\nsolve\n  solve   # again\npaint 2 0.05 1 0 0\n");
+    ASSERT_EQ(strokes.size(), 4u);
+    EXPECT_EQ(strokes[1].kind, Stroke::Kind::Solve);
+    EXPECT_EQ(strokes[2].kind, Stroke::Kind::Solve);
+    EXPECT_EQ(strokes[2].line, 3);
+    EXPECT_EQ(formatStroke(strokes[1]), "solve");
+    try {
+        parse("paint 1 0.05 0 0 0\nsolve 200\n");
+        FAIL() << "a solve line with an argument was accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("strokes.txt:2"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("solve takes no arguments"), std::string::npos) << e.what();
+    }
 }

@@ -127,8 +127,10 @@ VoxelRegion describeRegion(const Marked& m, const std::vector<int32_t>& members,
 {
     VoxelRegion r;
     r.voxels = members.size();
-    openvdb::Vec3d centroid(0.0);
-    for (const int32_t i : members) centroid += m.voxels[size_t(i)].asVec3d() / double(members.size());
+    // Distances to the centroid S / n as |n c - S|: exact integers, so equal distances tie exactly.
+    const double n = double(members.size());
+    openvdb::Vec3d sum(0.0);
+    for (const int32_t i : members) sum += m.voxels[size_t(i)].asVec3d();
     r.weight = double(members.size());
     if (weights) {
         openvdb::FloatGrid::ConstAccessor weight = weights->getConstAccessor();
@@ -141,7 +143,7 @@ VoxelRegion describeRegion(const Marked& m, const std::vector<int32_t>& members,
     for (const int32_t i : members) {
         const Coord& c = m.voxels[size_t(i)];
         const int d = bordered ? depth[size_t(i)] : 0;
-        const double distance = (c.asVec3d() - centroid).lengthSqr();
+        const double distance = (c.asVec3d() * n - sum).lengthSqr();
         if (d < bestDepth || (d == bestDepth && (distance > bestDistance || (distance == bestDistance && !(c < r.interior)))) ||
             (eligible && !eligible(c)))
             continue;
