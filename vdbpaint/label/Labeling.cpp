@@ -1,6 +1,7 @@
 #include "vdbpaint/label/Labeling.h"
 
 #include "vdbpaint/label/Enclose.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <algorithm>
 #include <chrono>
@@ -21,6 +22,17 @@ std::vector<int> classesLosingLabels(const UserLabelEdit& edit, bool forward)
     classes.erase(std::unique(classes.begin(), classes.end()), classes.end());
     return classes;
 }
+
+/// Whether @a edit paints a voxel that mean-field gave another class (Q's MPM).
+bool overrulesPropagation(const Scene& scene, const UserLabelEdit& edit)
+{
+    if (!scene.labelQ) return false;
+    const openvdb::Int64Grid::ConstAccessor q = scene.labelQ->getConstAccessor();
+    return std::any_of(edit.changes.begin(), edit.changes.end(), [&](const UserLabelEdit::Change& c) {
+        const int top = ClassDistribution::unpack(q.getValue(c.ijk)).top();
+        return c.after > 0 && c.after != c.before && top > 0 && top != c.after;
+    });
+}
 } // namespace
 
 void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
@@ -40,13 +52,25 @@ void redoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep)
 {
     UserLabelEdit edit;
+    std::vector<int> forget;
     switch (stroke.kind) {
-    case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep); break;
+    case Stroke::Kind::Paint:
+        edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep);
+        // A correction: propagated labels support themselves, so the regions grown before it
+        // would keep what they hold. All are re-grown from the user labels instead, which then
+        // compete as if painted together, whatever their order.
+        if (overrulesPropagation(scene, edit))
+            for (const ClassInfo& c : scene.classes.classes())
+                if (c.id > 0) forget.push_back(c.id);
+        break;
     case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
     case Stroke::Kind::Solve: break; // a marker for replayStrokes
     }
-    solver.forgetClasses(classesLosingLabels(edit, true));
+    for (int c : classesLosingLabels(edit, true)) forget.push_back(c);
+    std::sort(forget.begin(), forget.end());
+    forget.erase(std::unique(forget.begin(), forget.end()), forget.end());
+    solver.forgetClasses(forget);
     solver.markDirty(edit.bounds());
     return edit;
 }

@@ -13,7 +13,10 @@
 namespace vdbpaint {
 
 /// Applies @a stroke: paint and erase edit scene.userLabel (the returned edit undoes it) and mark
-/// their neighbourhood dirty; enclose adds its unary source (eq. 7-8) to @a solver.
+/// their neighbourhood dirty; enclose adds its unary source (eq. 7-8) to @a solver. A paint
+/// stroke over voxels that mean-field gave another class is a correction: every propagated label
+/// is forgotten (MeanFieldSolver::forgetClasses) and re-grown from the user labels, so the result
+/// does not depend on the order of the strokes.
 /// @a keep (optional) limits paint and erase to the voxels it accepts (see paintUserLabels). A solve
 /// marker changes nothing (replayStrokes runs the solver there).
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep = {});
