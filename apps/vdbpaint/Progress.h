@@ -23,6 +23,14 @@ public:
         mDrawn = true;
     }
 
+    /// Removes the bar from its line, e.g. before a result line is printed.
+    void clear()
+    {
+        if (mDrawn) std::fprintf(stderr, "\r\x1b[K");
+        std::fflush(stderr);
+        mDrawn = false;
+    }
+
     void finish()
     {
         if (mDrawn) std::fprintf(stderr, "\n");

@@ -117,8 +117,13 @@ void run(Args& a)
     spdlog::info("{} user, {} rounds of {} dabs of {} m on {} ground-truth voxels{}", userName(a.session.user), a.session.rounds,
                  a.session.perRound, a.session.radius, gt->activeVoxelCount(), objects ? fmt::format(", {} objects", objects) : "");
     std::vector<SessionRound> rounds;
-    runSimulatedSession(scene, *gt, a.session, a.meanField, [&](const SessionRound& r, const std::vector<Stroke>& strokes) {
+    ProgressBar bar("mean-field");
+    const auto onStep = [&](int i, const MeanFieldStepStats& s) {
+        bar.update(size_t(i), size_t(a.session.maxIterations), fmt::format("round {}: {} labels changed", rounds.size(), s.changedLabels));
+    };
+    const auto onRound = [&](const SessionRound& r, const std::vector<Stroke>& strokes) {
         rounds.push_back(r);
+        bar.clear();
         printRound(r);
         // Both files are rewritten after each round, so an interrupted run leaves the rounds so far.
         writeFileAtomically(a.output, [&](std::ostream& out) {
@@ -129,7 +134,9 @@ void run(Args& a)
             fmt::print(out, "{}\n", curveHeader(objects));
             for (const SessionRound& row : rounds) fmt::print(out, "{}\n", curveRow(row, objects));
         });
-    });
+    };
+    runSimulatedSession(scene, *gt, a.session, a.meanField, onRound, onStep);
+    bar.clear();
     if (!a.save.empty()) scene.save(a.save);
     const SessionRound& last = rounds.back();
     if (last.round < a.session.rounds)

@@ -172,7 +172,8 @@ double secondsSince(std::chrono::steady_clock::time_point start)
 
 std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& groundTruth, const SessionParams& params,
                                         const MeanFieldParams& meanField,
-                                        const std::function<void(const SessionRound&, const std::vector<Stroke>&)>& onRound)
+                                        const std::function<void(const SessionRound&, const std::vector<Stroke>&)>& onRound,
+                                        const std::function<void(int, const MeanFieldStepStats&)>& onStep)
 {
     checkParams(scene, groundTruth, params);
     auto start = std::chrono::steady_clock::now();
@@ -197,7 +198,7 @@ std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& 
         ++row.round;
         row.dabs = dabs.size();
         row.strokes += dabs.size();
-        row.solve = solveToConvergence(solver, params.maxIterations);
+        row.solve = solveToConvergence(solver, params.maxIterations, onStep);
         solver.writeLabels();
         row.scores = evaluateLabels(*scene.label, groundTruth);
         strokes.insert(strokes.end(), dabs.begin(), dabs.end());

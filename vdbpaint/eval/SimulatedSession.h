@@ -51,11 +51,13 @@ struct SessionRound {
 /// Runs the session on @a scene against @a groundTruth (an Int32 grid on the scene's transform,
 /// 0 = not evaluated, its ids in scene.classes). @a onRound sees every round (round 0 first) and
 /// the strokes so far: each round's dabs followed by a solve marker, so that replayStrokes on the
-/// same scene gives the same labels. Returns those strokes; scene.label holds the final labels.
+/// same scene gives the same labels; @a onStep (optional) sees each mean-field step (for
+/// progress). Returns those strokes; scene.label holds the final labels.
 /// @throw InputError for parameters out of range or a scene without classes.
 std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& groundTruth, const SessionParams& params,
                                         const MeanFieldParams& meanField,
-                                        const std::function<void(const SessionRound&, const std::vector<Stroke>&)>& onRound = {});
+                                        const std::function<void(const SessionRound&, const std::vector<Stroke>&)>& onRound = {},
+                                        const std::function<void(int, const MeanFieldStepStats&)>& onStep = {});
 
 /// Every ground-truth object its own class, for instance-mode sessions.
 struct ObjectClasses {
