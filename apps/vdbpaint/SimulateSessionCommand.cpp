@@ -32,13 +32,19 @@ const char* userName(SessionUser user)
     return user == SessionUser::Guided ? "guided" : user == SessionUser::Random ? "random" : "corrective";
 }
 
+/// The option that chooses @a user ("" for the default, corrective).
+const char* userFlag(SessionUser user)
+{
+    return user == SessionUser::Guided ? " --guided" : user == SessionUser::Random ? " --random" : "";
+}
+
 /// The first comment line of the strokes file: what made it and how to replay it.
 std::string strokesHeader(const Args& a)
 {
     const SessionParams& p = a.session;
-    return fmt::format("# {} simulate-session {} --user {} --rounds {} --per-round {} --radius {} --seed {} --iterations {}{}; "
+    return fmt::format("# {} simulate-session {}{} --rounds {} --per-round {} --radius {} --seed {} --iterations {}{}; "
                        "replay: vdbpaint label {} --strokes {}{} --iterations {} (and the same mean-field options)",
-                       versionString(), a.scene, userName(p.user), p.rounds, p.perRound, p.radius, p.seed, p.maxIterations,
+                       versionString(), a.scene, userFlag(p.user), p.rounds, p.perRound, p.radius, p.seed, p.maxIterations,
                        a.instances ? " --instances" : "", a.scene, a.output, a.instances ? " --classes " + a.output + ".classes" : "",
                        p.maxIterations);
 }
