@@ -106,19 +106,17 @@ std::vector<Stroke> randomDabs(const Scene& scene, const std::vector<GtVoxel>& p
     return dabs;
 }
 
-/// The class of the ground-truth voxel nearest @a ijk within 2 voxels (the smaller offset among
-/// equals), 0 when there is none.
-int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk)
+/// The class of the ground-truth voxel nearest @a ijk within @a reach voxels (the smaller offset
+/// among equals), 0 when there is none: what a user sees where the dab lands (the scans' ground
+/// truth is a sample of the surface, sparser than its voxels).
+int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk, int reach)
 {
-    static const std::vector<Coord> offsets = [] {
-        std::vector<Coord> out;
-        for (int x = -2; x <= 2; ++x)
-            for (int y = -2; y <= 2; ++y)
-                for (int z = -2; z <= 2; ++z)
-                    if (x * x + y * y + z * z <= 4) out.emplace_back(x, y, z);
-        std::stable_sort(out.begin(), out.end(), [](const Coord& a, const Coord& b) { return a.asVec3d().lengthSqr() < b.asVec3d().lengthSqr(); });
-        return out;
-    }();
+    std::vector<Coord> offsets;
+    for (int x = -reach; x <= reach; ++x)
+        for (int y = -reach; y <= reach; ++y)
+            for (int z = -reach; z <= reach; ++z)
+                if (x * x + y * y + z * z <= reach * reach) offsets.emplace_back(x, y, z);
+    std::stable_sort(offsets.begin(), offsets.end(), [](const Coord& a, const Coord& b) { return a.asVec3d().lengthSqr() < b.asVec3d().lengthSqr(); });
     for (const Coord& o : offsets)
         if (int32_t v = 0; gt.probeValue(ijk + o, v) && v != 0) return v;
     return 0;
@@ -130,13 +128,14 @@ std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const open
     openvdb::Int32Grid::ConstAccessor truth = gt.getConstAccessor();
     SuggestionParams suggest;
     suggest.radius = params.radius;
+    const int reach = std::max(2, static_cast<int>(std::floor(params.radius / gt.voxelSize()[0])));
     std::set<Coord> passed; // spots without ground truth nearby
     std::vector<Stroke> dabs;
     while (dabs.size() < size_t(params.perRound)) {
         bool painted = false;
         for (const Suggestion& s : suggestPaintSpots(scene, suggest, std::numeric_limits<size_t>::max())) {
             if (passed.count(s.ijk)) continue;
-            const int cls = nearestGroundTruth(truth, s.ijk);
+            const int cls = nearestGroundTruth(truth, s.ijk, reach);
             if (cls == 0) {
                 passed.insert(s.ijk);
                 continue;

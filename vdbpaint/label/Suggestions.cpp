@@ -7,7 +7,9 @@
 #include <fmt/format.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 namespace vdbpaint {
 
@@ -34,6 +36,24 @@ openvdb::BoolGrid::Ptr nearUserLabels(const Scene& scene, double radius)
     return near;
 }
 
+/// The origins of the leaves of @a scene.sdf none of whose voxels is within about @a distance
+/// metres of a user label (leaf to leaf, centre to centre): large areas nobody has painted.
+std::set<Coord> unpaintedLeaves(const Scene& scene, double distance)
+{
+    std::vector<openvdb::Vec3d> painted;
+    if (scene.userLabel)
+        for (auto leaf = scene.userLabel->tree().cbeginLeaf(); leaf; ++leaf)
+            if (leaf->onVoxelCount() > 0) painted.push_back(leaf->getNodeBoundingBox().getCenter());
+    const double limit = distance / scene.voxelSize();
+    std::set<Coord> far;
+    for (auto leaf = scene.sdf->tree().cbeginLeaf(); leaf; ++leaf) {
+        const openvdb::Vec3d centre = leaf->getNodeBoundingBox().getCenter();
+        const bool near = std::any_of(painted.begin(), painted.end(), [&](const openvdb::Vec3d& p) { return (p - centre).lengthSqr() <= limit * limit; });
+        if (!near) far.insert(leaf->origin());
+    }
+    return far;
+}
+
 /// 1 - (p1 - p2) of Q; 1 where nothing is known (no class, or background first) or where the
 /// forest's label (@a forest, -1 when none) is another.
 float uncertainty(int64_t q, int forest)
@@ -54,6 +74,7 @@ openvdb::Int32Grid::Ptr uncertainVoxels(const Scene& scene, const SuggestionPara
     weights = openvdb::FloatGrid::create(0.0f);
     weights->tree().topologyUnion(scene.sdf->tree());
     const openvdb::BoolGrid::Ptr near = nearUserLabels(scene, params.radius);
+    const std::set<Coord> unpainted = unpaintedLeaves(scene, params.unpainted);
     const float surface = static_cast<float>(scene.voxelSize());
     openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(keys->tree());
     leaves.foreach([&](openvdb::Int32Tree::LeafNodeType& leaf, size_t) {
@@ -63,6 +84,7 @@ openvdb::Int32Grid::Ptr uncertainVoxels(const Scene& scene, const SuggestionPara
         const auto* forest = scene.forestLabel ? scene.forestLabel->tree().probeConstLeaf(origin) : nullptr;
         const auto* known = near->tree().probeConstLeaf(origin);
         auto* weight = weights->tree().probeLeaf(origin);
+        const bool farFromPaint = unpainted.count(origin) > 0;
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const openvdb::Index i = it.pos();
             if (!sdf || !(std::abs(sdf->getValue(i)) <= surface)) {
@@ -70,8 +92,9 @@ openvdb::Int32Grid::Ptr uncertainVoxels(const Scene& scene, const SuggestionPara
                 weight->setValueOff(i, 0.0f);
                 continue;
             }
-            const float u = uncertainty(q && q->isValueOn(i) ? q->getValue(i) : 0,
-                                        forest && forest->isValueOn(i) ? forest->getValue(i) : -1);
+            const float u = farFromPaint ? 1.0f
+                                         : uncertainty(q && q->isValueOn(i) ? q->getValue(i) : 0,
+                                                       forest && forest->isValueOn(i) ? forest->getValue(i) : -1);
             const bool marked = u >= params.threshold && !(known && known->isValueOn(i));
             it.setValue(marked ? 1 : 0);
             weight->setValueOn(i, marked ? u : 0.0f);

@@ -8,7 +8,9 @@
 /// voxel's uncertainty is 1 - (p1 - p2), the margin between its two most probable classes in Q
 /// (scene.labelQ, ClassDistribution packing), and 1 (the most uncertain) where nothing is known:
 /// no Q, or background (class 0) the most probable class. Where a forest_label grid exists and
-/// its label differs from Q's, the uncertainty is 1 too. Voxels at least @c threshold uncertain
+/// its label differs from Q's, the uncertainty is 1 too; and in the large areas nobody has painted,
+/// the 8^3 leaves farther than @c unpainted from every leaf with a user label (mean-field labels
+/// them, but only by where the nearest strokes' fronts happened to meet). Voxels at least @c threshold uncertain
 /// form regions (label/VoxelRegions.h: connected, each suggested at its most interior voxel),
 /// ranked by total uncertainty. Voxels within @c radius of a user-labelled voxel count as known,
 /// so a spot is never suggested where someone has already painted, and painting a suggestion
@@ -25,6 +27,7 @@ namespace vdbpaint {
 struct SuggestionParams {
     double threshold = 0.5; ///< uncertainty (0..1) from which a voxel counts as uncertain
     double radius = 0.05;   ///< metres: around user labels nothing is suggested (a dab's radius)
+    double unpainted = 0.5; ///< metres: surface farther than about this from every user label counts as unknown
 };
 
 struct Suggestion {
