@@ -8,7 +8,8 @@
 #
 # Usage: python_free_scripts/session-curves.sh [--no-build] [WORK]
 #   WORK  where the imported scans, strokes and curves go (default $BUILD_DIR/session-curves)
-# Environment: VDBPAINT_DATA (default ../shared/data beside the repository), VDBPAINT_BUILD_DIR.
+# Environment: VDBPAINT_DATA (default ../shared/data beside the repository), VDBPAINT_BUILD_DIR,
+# VDBPAINT_SCANS (the scans, default: scannet-scene0000/scene0000_00 and the five scannet-rooms _00).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 BUILD=1
@@ -16,7 +17,7 @@ WORK=""
 for arg in "$@"; do
   case "$arg" in
     --no-build) BUILD=0 ;;
-    -h|--help) sed -n '2,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "session-curves.sh: unknown option '$arg' (try --help)" >&2; exit 2 ;;
     *) WORK="$arg" ;;
   esac
@@ -33,8 +34,7 @@ command -v gnuplot >/dev/null || { echo "session-curves.sh: gnuplot is not insta
 V="$BUILD_DIR/bin/vdbpaint"
 mkdir -p "$WORK"
 
-SCANS=(scannet-scene0000/scene0000_00 scannet-rooms/scene0001_00 scannet-rooms/scene0002_00
-       scannet-rooms/scene0003_00 scannet-rooms/scene0004_00 scannet-rooms/scene0005_00)
+read -r -a SCANS <<<"${VDBPAINT_SCANS:-scannet-scene0000/scene0000_00 scannet-rooms/scene0001_00 scannet-rooms/scene0002_00 scannet-rooms/scene0003_00 scannet-rooms/scene0004_00 scannet-rooms/scene0005_00}"
 for path in "${SCANS[@]}"; do
   scan=$(basename "$path")
   rounds=10

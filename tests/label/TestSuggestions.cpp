@@ -54,12 +54,27 @@ TEST(Suggestions, NoSpotWithinADabRadiusOfAUserLabel)
     for (const Suggestion& spot : s) EXPECT_GT((spot.position - openvdb::Vec3d(-0.01, -0.01, 0.0)).length(), 0.1 - 1e-9);
 }
 
+TEST(Suggestions, AreasFarFromEveryUserLabelAreUnknown)
+{
+    Scene scene = twoColourPlane();
+    setConfidentQ(scene);
+    paintUserLabels(scene, 1, 0.03, {Eigen::Vector3d(-0.25, 0.0, 0.0)});
+    SuggestionParams params;
+    params.unpainted = 0.2;
+    const std::vector<Suggestion> s = suggestPaintSpots(scene, params, 5);
+    ASSERT_FALSE(s.empty());
+    EXPECT_GT(s[0].ijk.x(), 0); // the right half, far from the only user label
+    EXPECT_GT(s[0].voxels, 720u); // more than the uncertain strip alone
+}
+
 TEST(Suggestions, SmallMarginsAndForestDisagreementAreUncertain)
 {
     Scene scene = twoColourPlane();
     setConfidentQ(scene);
+    SuggestionParams params;
+    params.unpainted = 0.0; // no user labels here: the whole plane would be unpainted
     // Without a forest: only the strip x = 5..8 (uncertainty 1 - 0.2 = 0.8) is suggested.
-    std::vector<Suggestion> s = suggestPaintSpots(scene, SuggestionParams{}, 5);
+    std::vector<Suggestion> s = suggestPaintSpots(scene, params, 5);
     ASSERT_EQ(s.size(), 1u);
     EXPECT_EQ(s[0].voxels, 4u * 60u * 3u);
     EXPECT_NEAR(s[0].score, 0.8 * 720, 1.0);
@@ -70,7 +85,7 @@ TEST(Suggestions, SmallMarginsAndForestDisagreementAreUncertain)
     for (int x = -kPlaneHalfWidth; x < -20; ++x)
         for (int y = -kPlaneHalfWidth; y < kPlaneHalfWidth; ++y)
             for (int z = -1; z <= 1; ++z) scene.forestLabel->tree().setValueOn(Coord(x, y, z), 2);
-    s = suggestPaintSpots(scene, SuggestionParams{}, 5);
+    s = suggestPaintSpots(scene, params, 5);
     ASSERT_EQ(s.size(), 2u);
     EXPECT_EQ(s[0].voxels, 1800u);
     EXPECT_LT(s[0].ijk.x(), -20);

@@ -108,7 +108,8 @@ std::vector<Stroke> randomDabs(const Scene& scene, const std::vector<GtVoxel>& p
 
 /// The class of the ground-truth voxel nearest @a ijk within @a reach voxels (the smaller offset
 /// among equals), 0 when there is none: what a user sees where the dab lands (the scans' ground
-/// truth is a sample of the surface, sparser than its voxels).
+/// truth is a sample of the surface, sparser than its voxels; the guided user looks two dab
+/// radii around).
 int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk, int reach)
 {
     std::vector<Coord> offsets;
@@ -128,7 +129,7 @@ std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const open
     openvdb::Int32Grid::ConstAccessor truth = gt.getConstAccessor();
     SuggestionParams suggest;
     suggest.radius = params.radius;
-    const int reach = std::max(2, static_cast<int>(std::floor(params.radius / gt.voxelSize()[0])));
+    const int reach = std::max(2, static_cast<int>(std::floor(2.0 * params.radius / gt.voxelSize()[0])));
     std::set<Coord> passed; // spots without ground truth nearby
     std::vector<Stroke> dabs;
     while (dabs.size() < size_t(params.perRound)) {

@@ -255,7 +255,7 @@ void MeanFieldSolver::linkSegments()
     mSegments.reset();
     if (!(mParams.thetaSegment > 0)) return;
     if (!mScene.segment) mScene.segment = segmentSurface(mScene, mParams.segmentation);
-    mSegments = std::make_unique<internal::SegmentSupports>(mScene.segment->tree(), mLeaves);
+    mSegments = std::make_unique<internal::SegmentSupports>(mScene.segment->tree(), mLeaves, mScene.userLabel ? &mScene.userLabel->tree() : nullptr);
 }
 
 void MeanFieldSolver::buildNeighbourTables()
@@ -353,7 +353,7 @@ MeanFieldStepStats MeanFieldSolver::step(const openvdb::CoordBBox& region) { ret
 
 MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
 {
-    if (mSegments) mSegments->update(mLeaves, static_cast<float>(mParams.tolerance));
+    if (mSegments) mSegments->update(mLeaves, mScene.userLabel ? &mScene.userLabel->tree() : nullptr, static_cast<float>(mParams.tolerance));
     const std::vector<int32_t> scheduled = internal::scheduledLeaves(mLeaves, region);
     if (scheduled.empty()) return {};
     const bool backwards = (mSweeps++ & 1) != 0;

@@ -100,7 +100,7 @@ struct MeanFieldParams {
     bool vectorised = true;     ///< AVX-512 messages where the CPU has them; the results are identical either way
     /// Weight of the segment-consistency term (see below); 0 disables it. When it is on and the
     /// scene has no segment grid, the solver makes one with @c segmentation.
-    double thetaSegment = 8.0;
+    double thetaSegment = 0.0;
     SegmentationParams segmentation;
 };
 

@@ -40,12 +40,13 @@ openvdb::BoolGrid::Ptr nearUserLabels(const Scene& scene, double radius)
 /// metres of a user label (leaf to leaf, centre to centre): large areas nobody has painted.
 std::set<Coord> unpaintedLeaves(const Scene& scene, double distance)
 {
+    std::set<Coord> far;
+    if (!(distance > 0)) return far;
     std::vector<openvdb::Vec3d> painted;
     if (scene.userLabel)
         for (auto leaf = scene.userLabel->tree().cbeginLeaf(); leaf; ++leaf)
             if (leaf->onVoxelCount() > 0) painted.push_back(leaf->getNodeBoundingBox().getCenter());
     const double limit = distance / scene.voxelSize();
-    std::set<Coord> far;
     for (auto leaf = scene.sdf->tree().cbeginLeaf(); leaf; ++leaf) {
         const openvdb::Vec3d centre = leaf->getNodeBoundingBox().getCenter();
         const bool near = std::any_of(painted.begin(), painted.end(), [&](const openvdb::Vec3d& p) { return (p - centre).lengthSqr() <= limit * limit; });

@@ -27,7 +27,7 @@ namespace vdbpaint {
 struct SuggestionParams {
     double threshold = 0.5; ///< uncertainty (0..1) from which a voxel counts as uncertain
     double radius = 0.05;   ///< metres: around user labels nothing is suggested (a dab's radius)
-    double unpainted = 0.5; ///< metres: surface farther than about this from every user label counts as unknown
+    double unpainted = 0.5; ///< metres: surface farther than about this from every user label counts as unknown; 0: off
 };
 
 struct Suggestion {

@@ -8,7 +8,7 @@
 
 namespace vdbpaint::internal {
 
-SegmentSupports::SegmentSupports(const openvdb::Int32Tree& segments, std::vector<BandLeaf>& leaves)
+SegmentSupports::SegmentSupports(const openvdb::Int32Tree& segments, std::vector<BandLeaf>& leaves, const openvdb::Int32Tree* user)
 {
     int32_t largest = 0;
     for (size_t i = 0; i < leaves.size(); ++i) {
@@ -26,26 +26,42 @@ SegmentSupports::SegmentSupports(const openvdb::Int32Tree& segments, std::vector
         for (int32_t id : ids) mLeavesOf[size_t(id)].push_back(int32_t(i));
     }
     mShares.resize(mLeavesOf.size());
-    tbb::parallel_for(size_t(1), mShares.size(), [&](size_t s) { mShares[s] = compute(int32_t(s), leaves); });
+    tbb::parallel_for(size_t(1), mShares.size(), [&](size_t s) { mShares[s] = compute(int32_t(s), leaves, user); });
 }
 
-SegmentShare SegmentSupports::compute(int32_t segment, const std::vector<BandLeaf>& leaves) const
+namespace {
+/// Adds @a amount to the sum of class @a cls in @a sums.
+void addTo(std::vector<std::pair<uint8_t, uint32_t>>& sums, uint8_t cls, uint32_t amount)
 {
-    std::vector<std::pair<uint8_t, uint32_t>> sums; // class, summed quanta (integers: exact in any order)
-    uint32_t voxels = 0;
+    auto sum = std::find_if(sums.begin(), sums.end(), [&](const auto& e) { return e.first == cls; });
+    if (sum == sums.end()) sums.emplace_back(cls, amount);
+    else sum->second += amount;
+}
+} // namespace
+
+SegmentShare SegmentSupports::compute(int32_t segment, const std::vector<BandLeaf>& leaves, const openvdb::Int32Tree* user) const
+{
+    // Per class, summed quanta of Q and user-labelled voxels (integers: exact in any order).
+    std::vector<std::pair<uint8_t, uint32_t>> sums, painted;
+    uint32_t voxels = 0, paintedVoxels = 0;
     for (int32_t l : mLeavesOf[size_t(segment)]) {
         const BandLeaf& leaf = leaves[size_t(l)];
+        const openvdb::Int32Tree::LeafNodeType* userLeaf = user ? user->probeConstLeaf(leaf.q->origin()) : nullptr;
         for (auto it = leaf.segment->cbeginValueOn(); it; ++it) {
             if (*it != segment || !leaf.q->isValueOn(it.pos())) continue;
             ++voxels;
-            const ClassDistribution d = ClassDistribution::unpack(leaf.q->getValue(it.pos()));
-            for (int s = 0; s < ClassDistribution::kSlots && d.quanta[size_t(s)]; ++s) {
-                if (d.classes[size_t(s)] == 0) continue;
-                auto sum = std::find_if(sums.begin(), sums.end(), [&](const auto& e) { return e.first == d.classes[size_t(s)]; });
-                if (sum == sums.end()) sums.emplace_back(d.classes[size_t(s)], d.quanta[size_t(s)]);
-                else sum->second += d.quanta[size_t(s)];
+            if (userLeaf && userLeaf->isValueOn(it.pos()) && userLeaf->getValue(it.pos()) > 0) {
+                addTo(painted, uint8_t(userLeaf->getValue(it.pos())), 255u);
+                ++paintedVoxels;
             }
+            const ClassDistribution d = ClassDistribution::unpack(leaf.q->getValue(it.pos()));
+            for (int s = 0; s < ClassDistribution::kSlots && d.quanta[size_t(s)]; ++s)
+                if (d.classes[size_t(s)] != 0) addTo(sums, d.classes[size_t(s)], d.quanta[size_t(s)]);
         }
+    }
+    if (paintedVoxels > 0) {
+        sums.swap(painted);
+        voxels = paintedVoxels;
     }
     std::sort(sums.begin(), sums.end(), [](const auto& a, const auto& b) { return a.second != b.second ? a.second > b.second : a.first < b.first; });
     SegmentShare share;
@@ -73,7 +89,7 @@ float largestMove(const SegmentShare& a, const SegmentShare& b)
 }
 } // namespace
 
-void SegmentSupports::update(std::vector<BandLeaf>& leaves, float tolerance)
+void SegmentSupports::update(std::vector<BandLeaf>& leaves, const openvdb::Int32Tree* user, float tolerance)
 {
     std::vector<int32_t> stale;
     for (BandLeaf& leaf : leaves) {
@@ -86,7 +102,7 @@ void SegmentSupports::update(std::vector<BandLeaf>& leaves, float tolerance)
     std::sort(stale.begin(), stale.end());
     stale.erase(std::unique(stale.begin(), stale.end()), stale.end());
     std::vector<SegmentShare> fresh(stale.size());
-    tbb::parallel_for(size_t(0), stale.size(), [&](size_t i) { fresh[i] = compute(stale[i], leaves); });
+    tbb::parallel_for(size_t(0), stale.size(), [&](size_t i) { fresh[i] = compute(stale[i], leaves, user); });
     for (size_t i = 0; i < stale.size(); ++i) {
         SegmentShare& old = mShares[size_t(stale[i])];
         if (largestMove(old, fresh[i]) <= tolerance) continue;

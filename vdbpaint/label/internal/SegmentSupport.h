@@ -5,7 +5,9 @@
 ///
 /// Every band voxel of a surface segment (scene.segment) is pulled towards the classes its segment
 /// already holds: its energy for class l gains theta_s * S_s(l), where S_s(l) is the mean of
-/// Q_j(l) over the segment's band voxels j. This is the mean-field message of a Potts potential
+/// Q_j(l) over the segment's band voxels j; in a segment that holds user labels, the share of
+/// its user-labelled voxels that have class l instead (what the user said about the segment wins
+/// over what spread into it, as a click labels a segment in ScanNet's annotation tool). This is the mean-field message of a Potts potential
 /// over the segment's voxels, the linear case of the robust P^n Potts potential (Kohli, Ladicky
 /// and Torr 2009) as mean-field handles it (Vineet, Warrell and Torr 2012), with the sum made a
 /// mean so that theta_s means the same for any segment size. Background (class 0) takes no part,
@@ -32,12 +34,12 @@ struct SegmentShare {
 class SegmentSupports {
 public:
     /// Links @a leaves to the leaves of @a segments (BandLeaf::segment) and computes every support.
-    SegmentSupports(const openvdb::Int32Tree& segments, std::vector<BandLeaf>& leaves);
+    SegmentSupports(const openvdb::Int32Tree& segments, std::vector<BandLeaf>& leaves, const openvdb::Int32Tree* user);
 
     /// Recomputes the supports of the segments with a voxel in a leaf marked BandLeaf::qChanged
     /// (and clears the marks); schedules (pending and dirty) the leaves of each segment whose
     /// support moved by more than @a tolerance.
-    void update(std::vector<BandLeaf>& leaves, float tolerance);
+    void update(std::vector<BandLeaf>& leaves, const openvdb::Int32Tree* user, float tolerance);
 
     /// The support of @a segment (empty for an id the band held none of when linked).
     const SegmentShare& share(int32_t segment) const
@@ -47,7 +49,8 @@ public:
     }
 
 private:
-    SegmentShare compute(int32_t segment, const std::vector<BandLeaf>& leaves) const;
+    /// @a user: the user labels (null: none).
+    SegmentShare compute(int32_t segment, const std::vector<BandLeaf>& leaves, const openvdb::Int32Tree* user) const;
 
     std::vector<SegmentShare> mShares;               ///< by segment id (0: no segment, empty)
     std::vector<std::vector<int32_t>> mLeavesOf;     ///< by segment id: the band leaves holding its voxels
