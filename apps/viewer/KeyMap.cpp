@@ -70,11 +70,16 @@ const std::vector<KeyBinding>& Viewer::keyMap()
              v.mLassoTool = !v.mLassoTool;
              v.message(v.mLassoTool ? "lasso tool: drag around an object to enclose it" : "brush tool");
          }},
+        {false, {"g"}, "g", "go to the next paint suggestion (where the labels are least sure)",
+         [](Viewer& v, const KeyEvent&) { v.nextSuggestion(); }},
+        {false, {"m"}, "m", "segments view on/off (surface segments in colour)", [](Viewer& v, const KeyEvent&) { v.toggleSegmentsView(); }},
+        {false, {"b"}, "b", "snap brush on/off (paints whole segments)", [](Viewer& v, const KeyEvent&) { v.toggleSnapBrush(); }},
         {true, {"n"}, "ctrl+n", "new class (type its name, Return)", [](Viewer& v, const KeyEvent&) { v.mTyping = std::string(); }},
         {true, {"z", "y"}, "ctrl+z  ctrl+y", "undo, redo",
          [](Viewer& v, const KeyEvent& k) {
              if (k.keysym == "z") v.message(v.mSession->undo() ? "undone" : "nothing to undo");
              else v.message(v.mSession->redo() ? "redone" : "nothing to redo");
+             v.labelsChanged();
          }},
         {true, {"s"}, "ctrl+s", "save", [](Viewer& v, const KeyEvent&) { v.save(false); }},
         {true, {"e"}, "ctrl+e", "export for Houdini/Blender", [](Viewer& v, const KeyEvent&) { v.exportDcc(); }},
@@ -167,6 +172,7 @@ void Viewer::nextClass(int step)
 
 void Viewer::cycleDisplay()
 {
+    // From the segments view, c returns to the colour.
     mDisplay = mDisplay == DisplayMode::Colour ? DisplayMode::Labels : mDisplay == DisplayMode::Labels ? DisplayMode::Blend : DisplayMode::Colour;
     mImageStale = true;
 }

@@ -118,6 +118,8 @@ void Viewer::stepSequence()
         return;
     }
     updateBounds();
+    labelsChanged();
+    mSegmentsStale = mSession->scene().segment != nullptr;
     if (mFollow && mWindow) resetCamera();
     if (mWindow) {
         updateInset();
@@ -247,9 +249,12 @@ void Viewer::paintSegment(int x, int y)
     stroke.points.push_back(*hit);
     mDrag.last = hit;
     try {
-        if (mSession->applyStroke(stroke, mView->visibleVoxels(mSession->scene()), mDrag.recorded)) {
+        const bool changed = mSnapBrush && !mDrag.erase ? snapPaint(stroke)
+                                                        : mSession->applyStroke(stroke, mView->visibleVoxels(mSession->scene()), mDrag.recorded);
+        if (changed) {
             mDrag.recorded = true;
             if (!mStrokeTime) mStrokeTime = Clock::now();
+            labelsChanged();
         }
     }
     catch (const InputError& e) {
@@ -269,6 +274,7 @@ void Viewer::endDrag()
         try {
             mSession->applyStroke(stroke);
             mStrokeTime = Clock::now();
+            labelsChanged();
             message(fmt::format("enclosed: class {} from the colours inside the lasso", mClass));
         }
         catch (const InputError& e) {
@@ -314,6 +320,7 @@ void Viewer::frame()
     else mLastTick = TickReport{};
     if (!mLastTick.message.empty()) message(mLastTick.message);
     if (mLastTick.topologyChanged && mView) mView->relink(mSession->scene());
+    if (mLastTick.topologyChanged) labelsChanged(); // a prediction arrived, or the solver re-read the volume
     if (mLastTick.qChanged) mImageStale = true;
     if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes) save(true);
     // An idle window is not redrawn: llvmpipe would spend a core on it.

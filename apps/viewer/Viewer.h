@@ -6,12 +6,14 @@
 //
 // The class's parts live in one file each: Viewer.cpp (the session: opening, painting, saving,
 // the main loop), ViewerWindow.cpp (the window, the camera and the drawing), KeyMap.cpp (the keys),
-// ScriptPlayer.cpp (scripted events); SequencePlayer fuses a sequence while it plays.
+// ScriptPlayer.cpp (scripted events), PaintingAids.cpp (paint suggestions, the segments view, the
+// snap brush); SequencePlayer fuses a sequence while it plays.
 #include "viewer/KeyMap.h"
 #include "viewer/SequencePlayer.h"
 
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
+#include "vdbpaint/label/Suggestions.h"
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/EventScript.h"
 #include "vdbpaint/session/PaintSession.h"
@@ -26,6 +28,7 @@
 #include <future>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -105,6 +108,7 @@ private:
         bool active = false, erase = false, lasso = false, recorded = false;
         std::optional<Eigen::Vector3d> last;
         std::vector<Eigen::Vector2d> polygon; ///< lasso, image pixels
+        std::set<int32_t> snapped;            ///< snap brush: the segments this drag painted whole
     };
     // The session (Viewer.cpp).
     void buildScene();
@@ -120,6 +124,18 @@ private:
     void exportDcc();
     void message(const std::string& text);
     void selectClass(int id);
+    /// The labels changed (a stroke, undo, redo, a prediction, fusion): the suggestions are stale.
+    void labelsChanged();
+
+    // Painting aids (PaintingAids.cpp).
+    void nextSuggestion();
+    void toggleSegmentsView();
+    void toggleSnapBrush();
+    /// Makes scene.segment (default SegmentationParams) when it is missing or stale; false, with
+    /// a message, when it cannot.
+    bool ensureSegments();
+    /// A snap-brush dab: paints the segments under @a stroke whole; whether anything changed.
+    bool snapPaint(const Stroke& stroke);
 
     // The keys (KeyMap.cpp).
     static const std::vector<KeyBinding>& keyMap();
@@ -143,6 +159,11 @@ private:
     void buildText();
     void connectInteractor();
     void resetCamera();
+    /// Moves the camera to look at the surface point @a spot face-on.
+    void lookAtSurface(const Eigen::Vector3d& spot);
+    /// The unit surface normal (sdf gradient) at the voxel nearest @a at; facing the camera where
+    /// the gradient vanishes.
+    Eigen::Vector3d surfaceNormal(const Eigen::Vector3d& at) const;
     void setCameraPose(const Pose& cameraToWorld, double verticalFovDegrees);
     Intrinsics viewIntrinsics() const;
     Pose viewPose() const;
@@ -156,6 +177,8 @@ private:
     void updateFrustum();
     void updateInset();
     void updateLasso();
+    /// Rings at the cached suggestions, the one at @a current highlighted; none without them.
+    void updateSuggestionMarkers(std::optional<size_t> current);
     void updateText();
     std::string statusText() const;
     void updateLegend();
@@ -179,6 +202,11 @@ private:
     int mClass = 0;
     double mBrushRadius = 0.05;
     bool mLassoTool = false;
+    bool mSnapBrush = false;
+    bool mSegmentsStale = false; ///< the volume grew (fusion) since scene.segment was made
+    DisplayMode mDisplayBeforeSegments = DisplayMode::Blend;
+    std::optional<std::vector<Suggestion>> mSuggestions; ///< cached until the labels change
+    size_t mNextSuggestion = 0;
     Drag mDrag;
     std::optional<Clock::time_point> mStrokeTime; ///< for the latency figure
     bool mQuitAsked = false, mQuit = false;
@@ -204,9 +232,9 @@ private:
     vtkSmartPointer<vtkRenderer> mBackground, mOverlay;
     vtkSmartPointer<vtkImageData> mImage, mInsetImage;
     vtkSmartPointer<vtkActor2D> mImageActor, mInsetActor;
-    vtkSmartPointer<vtkPolyData> mRing, mFrustum, mLasso;
+    vtkSmartPointer<vtkPolyData> mRing, mFrustum, mLasso, mSpots, mCurrentSpot;
     vtkSmartPointer<vtkActor2D> mLassoActor;
-    vtkSmartPointer<vtkActor> mRingActor, mFrustumActor;
+    vtkSmartPointer<vtkActor> mRingActor, mFrustumActor, mSpotsActor, mCurrentSpotActor;
     vtkSmartPointer<vtkTextActor> mStatus, mHelp;
     std::vector<vtkSmartPointer<vtkTextActor>> mLegend;
 };

@@ -52,6 +52,7 @@ const char* displayName(DisplayMode m)
     case DisplayMode::Colour: return "colour";
     case DisplayMode::Labels: return "labels";
     case DisplayMode::Blend: return "labels over colour";
+    case DisplayMode::Segments: return "segments";
     }
     return "?";
 }
@@ -90,6 +91,22 @@ vtkSmartPointer<vtkTextActor> textActor()
 void setText(vtkTextActor* actor, const std::string& text)
 {
     if (const char* now = actor->GetInput(); !now || text != now) actor->SetInput(text.c_str());
+}
+
+/// Appends to @a points and @a lines a closed ring of @a radius around @a centre, in the plane of
+/// normal @a n (unit), lifted @a lift along it so that it shows over the surface.
+void appendRing(vtkPoints* points, vtkCellArray* lines, const Eigen::Vector3d& centre, const Eigen::Vector3d& n, double radius, double lift)
+{
+    constexpr int kSegments = 64;
+    const Eigen::Vector3d a = n.unitOrthogonal(), b = n.cross(a);
+    const vtkIdType first = points->GetNumberOfPoints();
+    for (int i = 0; i < kSegments; ++i) {
+        const double t = 2.0 * M_PI * i / kSegments;
+        const Eigen::Vector3d p = centre + radius * (std::cos(t) * a + std::sin(t) * b) + lift * n;
+        points->InsertNextPoint(p.data());
+    }
+    lines->InsertNextCell(kSegments + 1);
+    for (int i = 0; i <= kSegments; ++i) lines->InsertCellPoint(first + i % kSegments);
 }
 
 } // namespace
@@ -148,6 +165,8 @@ void Viewer::buildLineActors()
     };
     lineActor(mRing, mRingActor, 1, 1, 1);
     lineActor(mFrustum, mFrustumActor, 1.0, 0.85, 0.1);
+    lineActor(mSpots, mSpotsActor, 1.0, 0.85, 0.1);
+    lineActor(mCurrentSpot, mCurrentSpotActor, 1.0, 0.2, 1.0);
 
     // The lasso being drawn, in display pixels.
     mLasso = vtkSmartPointer<vtkPolyData>::New();
@@ -282,6 +301,24 @@ void Viewer::resetCamera()
     mViewStale = true;
 }
 
+void Viewer::lookAtSurface(const Eigen::Vector3d& spot)
+{
+    vtkCamera* cam = mOverlay->GetActiveCamera();
+    const Eigen::Vector3d n = surfaceNormal(spot);
+    // Close enough to paint there, far enough to see around it.
+    const double distance = std::clamp(cam->GetDistance(), 0.4, 1.5);
+    const Eigen::Vector3d eye = spot + distance * n;
+    // Up as resetCamera's; a surface facing it (a floor) keeps the camera's current up.
+    Eigen::Vector3d up = mSequence ? Eigen::Vector3d(0, -1, 0) : Eigen::Vector3d(0, 0, 1);
+    if (std::abs(up.dot(n)) > 0.9) cam->GetViewUp(up.data());
+    if (std::abs(up.normalized().dot(n)) > 0.9) up = n.unitOrthogonal();
+    cam->SetPosition(eye.data());
+    cam->SetFocalPoint(spot.data());
+    cam->SetViewUp(up.data());
+    cam->OrthogonalizeViewUp();
+    mViewStale = true;
+}
+
 Eigen::Vector2d Viewer::imagePixel(int x, int y) const
 {
     return Eigen::Vector2d(x, mWindow->GetSize()[1] - 1 - y);
@@ -386,6 +423,16 @@ void Viewer::updateImage()
 
 // --- the overlay --------------------------------------------------------------------------------
 
+Eigen::Vector3d Viewer::surfaceNormal(const Eigen::Vector3d& at) const
+{
+    const Scene& scene = mSession->scene();
+    const openvdb::Coord c = openvdb::Coord::round(scene.transform()->worldToIndex(openvdb::Vec3d(at.x(), at.y(), at.z())));
+    const openvdb::FloatGrid::ConstAccessor acc = scene.sdf->getConstAccessor();
+    const auto s = [&](int dx, int dy, int dz) { return acc.getValue(c.offsetBy(dx, dy, dz)); };
+    const Eigen::Vector3d n(s(1, 0, 0) - s(-1, 0, 0), s(0, 1, 0) - s(0, -1, 0), s(0, 0, 1) - s(0, 0, -1));
+    return n.squaredNorm() < 1e-12 ? Eigen::Vector3d(-viewPose().linear().col(2)) : n.normalized();
+}
+
 void Viewer::updateBrushRing(const std::optional<Eigen::Vector3d>& at)
 {
     if (!at) {
@@ -393,24 +440,9 @@ void Viewer::updateBrushRing(const std::optional<Eigen::Vector3d>& at)
         return;
     }
     const Scene& scene = mSession->scene();
-    // Normal from the signed-distance gradient at the nearest voxel.
-    const openvdb::Coord c = openvdb::Coord::round(scene.transform()->worldToIndex(openvdb::Vec3d(at->x(), at->y(), at->z())));
-    const openvdb::FloatGrid::ConstAccessor acc = scene.sdf->getConstAccessor();
-    const auto s = [&](int dx, int dy, int dz) { return acc.getValue(c.offsetBy(dx, dy, dz)); };
-    Eigen::Vector3d n(s(1, 0, 0) - s(-1, 0, 0), s(0, 1, 0) - s(0, -1, 0), s(0, 0, 1) - s(0, 0, -1));
-    if (n.squaredNorm() < 1e-12) n = -viewPose().linear().col(2);
-    n.normalize();
-    const Eigen::Vector3d a = n.unitOrthogonal(), b = n.cross(a);
     vtkNew<vtkPoints> points;
     vtkNew<vtkCellArray> lines;
-    constexpr int kSegments = 64;
-    for (int i = 0; i < kSegments; ++i) {
-        const double t = 2.0 * M_PI * i / kSegments;
-        const Eigen::Vector3d p = *at + mBrushRadius * (std::cos(t) * a + std::sin(t) * b) + 0.5 * scene.voxelSize() * n;
-        points->InsertNextPoint(p.data());
-    }
-    lines->InsertNextCell(kSegments + 1);
-    for (int i = 0; i <= kSegments; ++i) lines->InsertCellPoint(i % kSegments);
+    appendRing(points, lines, *at, surfaceNormal(*at), mBrushRadius, 0.5 * scene.voxelSize());
     mRing->SetPoints(points);
     mRing->SetLines(lines);
     mRing->Modified();
@@ -419,6 +451,35 @@ void Viewer::updateBrushRing(const std::optional<Eigen::Vector3d>& at)
     if (mDrag.erase) mRingActor->GetProperty()->SetColor(1, 1, 1);
     else mRingActor->GetProperty()->SetColor(col[0] / 255.0, col[1] / 255.0, col[2] / 255.0);
     mRingActor->VisibilityOn();
+}
+
+void Viewer::updateSuggestionMarkers(std::optional<size_t> current)
+{
+    mSpotsActor->VisibilityOff();
+    mCurrentSpotActor->VisibilityOff();
+    if (!mSuggestions || mSuggestions->empty()) return;
+    const double lift = 0.5 * mSession->scene().voxelSize();
+    vtkNew<vtkPoints> points, currentPoints;
+    vtkNew<vtkCellArray> lines, currentLines;
+    for (size_t i = 0; i < mSuggestions->size(); ++i) {
+        const openvdb::Vec3d& p = (*mSuggestions)[i].position;
+        const Eigen::Vector3d at(p.x(), p.y(), p.z()), n = surfaceNormal(at);
+        // The current spot: a ring of the brush's size inside a wider one; the others: a small ring.
+        if (current && i == *current) {
+            appendRing(currentPoints, currentLines, at, n, mBrushRadius, lift);
+            appendRing(currentPoints, currentLines, at, n, 2.0 * mBrushRadius, lift);
+        }
+        else appendRing(points, lines, at, n, 0.5 * mBrushRadius, lift);
+    }
+    mSpots->SetPoints(points);
+    mSpots->SetLines(lines);
+    mSpots->Modified();
+    mCurrentSpot->SetPoints(currentPoints);
+    mCurrentSpot->SetLines(currentLines);
+    mCurrentSpot->Modified();
+    mSpotsActor->SetVisibility(points->GetNumberOfPoints() > 0);
+    mCurrentSpotActor->SetVisibility(currentPoints->GetNumberOfPoints() > 0);
+    mTextDirty = true;
 }
 
 void Viewer::updateLasso()
@@ -502,9 +563,9 @@ std::string Viewer::statusText() const
 {
     const Scene& scene = mSession->scene();
     const ClassInfo* current = scene.classes.find(mClass);
-    std::string status = fmt::format("{} | class {} {} | brush {:.1f} cm | {}{}", modeName(mSession->mode()), mClass,
+    std::string status = fmt::format("{} | class {} {} | brush {:.1f} cm | {}{}{}", modeName(mSession->mode()), mClass,
                                      current ? current->name : "?", 100.0 * mBrushRadius, displayName(mDisplay),
-                                     mLassoTool ? " | lasso tool" : "");
+                                     mLassoTool ? " | lasso tool" : "", mSnapBrush ? " | snap brush" : "");
     const double frameMs = ViewerStats::median(std::vector<double>(mRecentFrameMs.begin(), mRecentFrameMs.end()));
     status += fmt::format("\n{:.0f} fps | mean-field {} steps, {:.1f} ms/step | {} voxels", frameMs > 0 ? 1e3 / frameMs : 0.0,
                           mLastTick.steps, mLastTick.msPerStep, scene.activeVoxelCount());

@@ -229,3 +229,69 @@ TEST(ViewerScript, AFailedSaveAtTheQuitPromptKeepsTheWindowOpen)
     EXPECT_NE(r.out.find("could not save missing/painted.vdb", first + 1), std::string::npos) << "the viewer went on after the prompt: " << r.out;
     EXPECT_TRUE(std::filesystem::exists(dir.path / "slab.autosave.vdb")) << r.out;
 }
+
+TEST(ViewerScript, TheSuggestionKeyTurnsTheCameraToTheNextUncertainSpot)
+{
+    TempDir dir;
+    // From the reset camera (above the slab, 55 degrees down) g turns to a spot face-on; the
+    // second press cycles through the cached suggestions without computing them again.
+    const CliResult r = runOnSlab(dir.path, "key r\nscreenshot before.png\nkey g\nwait 200\nscreenshot after.png\nkey g\n");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    const size_t first = r.out.find("suggestion 1 of ");
+    ASSERT_NE(first, std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("uncertain surface voxels", first), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("found in", first), std::string::npos) << r.out;
+    const size_t second = r.out.find("suggestion ", r.out.find('\n', first));
+    ASSERT_NE(second, std::string::npos) << "the second press: " << r.out;
+    EXPECT_EQ(r.out.find("found in", second), std::string::npos) << "the suggestions were cached: " << r.out;
+
+    const cv::Mat before = cv::imread((dir.path / "before.png").string()), after = cv::imread((dir.path / "after.png").string());
+    ASSERT_FALSE(before.empty());
+    ASSERT_FALSE(after.empty());
+    EXPECT_GT(cv::norm(before, after, cv::NORM_L1) / double(before.total()), 20.0) << "the camera did not move";
+    // The spot is at the centre of the view, on the surface (not the dark backdrop).
+    const cv::Vec3b centre = after.at<cv::Vec3b>(120, 160);
+    EXPECT_GT(std::max({centre[0], centre[1], centre[2]}), 60) << centre;
+}
+
+TEST(ViewerScript, TheSegmentsViewShowsOneColourPerSegment)
+{
+    TempDir dir;
+    const CliResult r = runOnSlab(dir.path, "screenshot colour.png\nkey m\nwait 100\nscreenshot segments.png\nkey m\n");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("segments: "), std::string::npos) << "the segmentation was made, with a time: " << r.out;
+    EXPECT_NE(r.out.find("computed in"), std::string::npos) << r.out;
+    const cv::Mat colour = cv::imread((dir.path / "colour.png").string()), segments = cv::imread((dir.path / "segments.png").string());
+    ASSERT_FALSE(segments.empty());
+    // The red and blue halves are two segments (the colour edge between them), in two other colours.
+    const cv::Vec3b left = segments.at<cv::Vec3b>(180, 60), right = segments.at<cv::Vec3b>(180, 260);
+    EXPECT_GT(cv::norm(cv::Vec3i(left) - cv::Vec3i(right)), 40.0) << left << " " << right;
+    EXPECT_GT(cv::norm(cv::Vec3i(left) - cv::Vec3i(colour.at<cv::Vec3b>(180, 60))) +
+                  cv::norm(cv::Vec3i(right) - cv::Vec3i(colour.at<cv::Vec3b>(180, 260))),
+              40.0)
+        << "segment colours, not the fused colour";
+}
+
+TEST(ViewerScript, TheSnapBrushPaintsWholeSegmentsAndUndoRestoresThem)
+{
+    TempDir dir;
+    // A small dab on the red half, with the snap brush on: the whole red segment is painted, out
+    // of view too (the window sees x within +-0.28 m of the 0.8 m slab).
+    const std::string dab = "key b\nclass 2\nradius 0.02\npaint 80 180\nwait 100\n";
+    const CliResult r = runOnSlab(dir.path, dab + "key b\n", "--save snapped.vdb");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("snap brush on"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("snap brush off"), std::string::npos) << r.out;
+    const Scene snapped = Scene::load(dir.path / "snapped.vdb");
+    ASSERT_TRUE(snapped.userLabel) << r.out;
+    EXPECT_GT(snapped.userLabel->activeVoxelCount(), 2000u) << "a 2 cm dab alone paints about 40 voxels";
+    EXPECT_EQ(snapped.userLabel->tree().getValue(openvdb::Coord(-38, 30, 0)), 2) << "beyond the window's edge";
+    for (auto it = snapped.userLabel->cbeginValueOn(); it; ++it) {
+        EXPECT_EQ(*it, 2);
+        EXPECT_LT(it.getCoord().x(), 0) << "the blue half is another segment";
+    }
+
+    ASSERT_EQ(runOnSlab(dir.path, dab + "key ctrl+z\nwait 100\n", "--save undone.vdb").rc, 0);
+    const Scene undone = Scene::load(dir.path / "undone.vdb");
+    EXPECT_TRUE(!undone.userLabel || undone.userLabel->activeVoxelCount() == 0);
+}

@@ -33,8 +33,7 @@ void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit
 void redoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
 {
     redo(scene, edit);
-    solver.forgetClasses(classesLosingLabels(edit, true));
-    solver.markDirty(edit.bounds());
+    noteUserLabelEdit(solver, edit);
 }
 
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep)
@@ -46,9 +45,14 @@ UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& s
     case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
     case Stroke::Kind::Solve: break; // a marker for replayStrokes
     }
+    noteUserLabelEdit(solver, edit);
+    return edit;
+}
+
+void noteUserLabelEdit(MeanFieldSolver& solver, const UserLabelEdit& edit)
+{
     solver.forgetClasses(classesLosingLabels(edit, true));
     solver.markDirty(edit.bounds());
-    return edit;
 }
 
 ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,

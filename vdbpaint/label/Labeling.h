@@ -17,6 +17,10 @@ namespace vdbpaint {
 /// @a keep (optional) limits paint and erase to the voxels it accepts (see paintUserLabels). A solve
 /// marker changes nothing (replayStrokes runs the solver there).
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep = {});
+/// Tells @a solver about @a edit, made to scene.userLabel by other means than a stroke (e.g.
+/// paintSegments): forgets what the classes that lost user labels spread, and schedules the edit's
+/// neighbourhood, as applyStroke does for its own edits.
+void noteUserLabelEdit(MeanFieldSolver& solver, const UserLabelEdit& edit);
 /// Undoes / redoes a paint or erase edit in the user labels and in what the solver propagated
 /// from them (classes that lose user labels are re-grown from the strokes that remain).
 void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit);

@@ -186,6 +186,25 @@ UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const st
     return edit;
 }
 
+std::vector<Coord> surfaceVoxelsUnder(const Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points,
+                                      const VoxelFilter& keep)
+{
+    const Brush brush(scene, radius, points);
+    const float surface = static_cast<float>(scene.voxelSize());
+    using SdfLeaf = openvdb::FloatTree::LeafNodeType;
+    // The voxels are gathered as the (unchanged) changes of an edit: collect() keeps them in order.
+    const UserLabelEdit found = collect(leavesUnder(scene.sdf->tree(), brush), brush,
+                                        [&](const SdfLeaf& leaf, const std::vector<size_t>& segments, std::vector<UserLabelEdit::Change>& out) {
+        for (auto it = leaf.cbeginValueOn(); it; ++it)
+            if (std::abs(*it) <= surface && brush.covers(it.getCoord(), segments) && (!keep || keep(it.getCoord())))
+                out.push_back({it.getCoord(), 0, 0});
+    });
+    std::vector<Coord> voxels;
+    voxels.reserve(found.changes.size());
+    for (const UserLabelEdit::Change& c : found.changes) voxels.push_back(c.ijk);
+    return voxels;
+}
+
 UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points, const VoxelFilter& keep)
 {
     const Brush brush(scene, radius, points);

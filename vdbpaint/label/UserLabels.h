@@ -35,6 +35,11 @@ using VoxelFilter = std::function<bool(const openvdb::Coord&)>;
 /// or @a points is empty or not finite.
 UserLabelEdit paintUserLabels(Scene& scene, int classId, double radius, const std::vector<Eigen::Vector3d>& points,
                               const VoxelFilter& keep = {});
+/// The surface voxels within @a radius metres of the polyline @a points that @a keep accepts:
+/// those paintUserLabels would paint there, sorted. @throw InputError as paintUserLabels for the
+/// radius and points.
+std::vector<openvdb::Coord> surfaceVoxelsUnder(const Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points,
+                                               const VoxelFilter& keep = {});
 /// Removes user labels within @a radius of the polyline (any voxel, surface or not) that @a keep
 /// accepts, and prunes the leaves left empty. @throw InputError as paintUserLabels for the radius and points.
 UserLabelEdit eraseUserLabels(Scene& scene, double radius, const std::vector<Eigen::Vector3d>& points,

@@ -32,6 +32,17 @@ Intrinsics scaled(const Intrinsics& k, int scale)
 const cv::Vec3b kBackdrop(40, 40, 48);
 constexpr uint8_t kUnlabelledGrey = 150;
 
+/// A bright colour for segment @a id, from a hash of it: neighbouring ids look unrelated.
+cv::Vec3b segmentColour(int32_t id)
+{
+    uint32_t h = static_cast<uint32_t>(id) * 2654435761u;
+    h ^= h >> 15;
+    h *= 2246822519u;
+    h ^= h >> 13;
+    return cv::Vec3b(uint8_t(60 + (h & 0xff) * 195 / 255), uint8_t(60 + ((h >> 8) & 0xff) * 195 / 255),
+                     uint8_t(60 + ((h >> 16) & 0xff) * 195 / 255));
+}
+
 } // namespace
 
 SurfaceView::SurfaceView(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld, int scale,
@@ -62,21 +73,27 @@ SurfaceView::SurfaceView(const Scene& scene, const Intrinsics& camera, const Pos
 
 void SurfaceView::relink(const Scene& scene)
 {
-    mQ.assign(size_t(mLow.width) * size_t(mLow.height), nullptr);
-    if (!scene.labelQ) return;
-    const openvdb::Int64Tree& qTree = scene.labelQ->tree();
+    const size_t pixels = size_t(mLow.width) * size_t(mLow.height);
+    mQ.assign(pixels, nullptr);
+    mSegment.assign(scene.segment ? pixels : 0, 0);
+    if (!scene.labelQ && !scene.segment) return;
     tbb::parallel_for(tbb::blocked_range<int>(0, mLow.height), [&](const tbb::blocked_range<int>& rows) {
-        openvdb::tree::ValueAccessor<const openvdb::Int64Tree> acc(qTree);
+        std::optional<openvdb::Int64Grid::ConstAccessor> q;
+        std::optional<openvdb::Int32Grid::ConstAccessor> segment;
+        if (scene.labelQ) q.emplace(scene.labelQ->getConstAccessor());
+        if (scene.segment) segment.emplace(scene.segment->getConstAccessor());
         for (int v = rows.begin(); v < rows.end(); ++v)
             for (int u = 0; u < mLow.width; ++u) {
                 const float d = mDepth.at<float>(v, u);
                 if (d <= 0) continue;
                 const Eigen::Vector3d p = mPose * Eigen::Vector3d((u - mLow.cx) / mLow.fx * d, (v - mLow.cy) / mLow.fy * d, d);
                 const openvdb::Coord ijk = openvdb::Coord::round(scene.transform()->worldToIndex(openvdb::Vec3d(p.x(), p.y(), p.z())));
-                const openvdb::Int64Tree::LeafNodeType* leaf = acc.probeConstLeaf(ijk);
+                const size_t pixel = size_t(v) * size_t(mLow.width) + size_t(u);
+                if (segment) mSegment[pixel] = std::max(0, segment->getValue(ijk));
+                const openvdb::Int64Tree::LeafNodeType* leaf = q ? q->probeConstLeaf(ijk) : nullptr;
                 if (!leaf) continue;
                 const openvdb::Index i = leaf->coordToOffset(ijk);
-                if (leaf->isValueOn(i)) mQ[size_t(v) * size_t(mLow.width) + size_t(u)] = leaf->buffer().data() + i;
+                if (leaf->isValueOn(i)) mQ[pixel] = leaf->buffer().data() + i;
             }
     });
 }
@@ -98,10 +115,18 @@ cv::Mat SurfaceView::compose(const Scene& scene, DisplayMode mode, const std::bi
             const cv::Vec3b* colour = mColour.ptr<cv::Vec3b>(lv);
             const uint8_t* shade = mShade.ptr<uint8_t>(lv);
             const int64_t* const* q = mQ.data() + size_t(lv) * size_t(mLow.width);
+            const int32_t* segment = mSegment.empty() ? nullptr : mSegment.data() + size_t(lv) * size_t(mLow.width);
             for (int u = 0; u < mCamera.width; ++u) {
                 const int lu = u / mScale;
                 if (depth[lu] <= 0) {
                     row[u] = kBackdrop;
+                    continue;
+                }
+                if (mode == DisplayMode::Segments) {
+                    const int32_t sid = segment ? segment[lu] : 0;
+                    const cv::Vec3b c = sid > 0 ? segmentColour(sid) : cv::Vec3b(kUnlabelledGrey, kUnlabelledGrey, kUnlabelledGrey);
+                    const int s = shade[lu];
+                    row[u] = cv::Vec3b(uint8_t(c[0] * s / 255), uint8_t(c[1] * s / 255), uint8_t(c[2] * s / 255));
                     continue;
                 }
                 int id = 0;

@@ -11,9 +11,10 @@
 /// paintUserLabels(scene, id, r, {*hit}, view.visibleVoxels(scene));
 /// @endcode
 ///
-/// Per pixel it keeps the fused colour, a Lambert shade from the surface normal, the depth and a
-/// pointer to the voxel's packed Q value (scene.labelQ) nearest to the hit: compose() reads the
-/// current MPM class (eq. 13) through it, so recolouring costs one load per pixel. The pointers
+/// Per pixel it keeps the fused colour, a Lambert shade from the surface normal, the depth, a
+/// pointer to the voxel's packed Q value (scene.labelQ) nearest to the hit and that voxel's
+/// segment id (scene.segment, when the scene has one): compose() reads the current MPM class
+/// (eq. 13) through the pointer, so recolouring costs one load per pixel. The pointers
 /// stay valid while the topology of scene.labelQ is unchanged; after fusion, a solver refresh or
 /// anything else that may add or remove Q leaves, call relink().
 
@@ -33,7 +34,8 @@ namespace vdbpaint {
 enum class DisplayMode {
     Colour, ///< the fused colour
     Labels, ///< class colours (shaded); unlabelled voxels in grey
-    Blend   ///< class colours blended half over the colour; unlabelled voxels in colour
+    Blend,  ///< class colours blended half over the colour; unlabelled voxels in colour
+    Segments///< one colour per surface segment (scene.segment, shaded); voxels without one in grey
 };
 
 class SurfaceView {
@@ -51,7 +53,8 @@ public:
     /// Pixels that see the surface.
     size_t surfacePixels() const { return mSurfacePixels; }
 
-    /// Re-resolves the per-pixel Q pointers (after scene.labelQ changed topology).
+    /// Re-resolves the per-pixel Q pointers and segment ids (after scene.labelQ changed topology,
+    /// or scene.segment was made).
     void relink(const Scene& scene);
 
     /// The full-size RGB image: @a mode over the surface, black elsewhere. Classes set in
@@ -84,6 +87,7 @@ private:
     cv::Mat mColour; ///< CV_8UC3 at mLow
     cv::Mat mShade;  ///< CV_8UC1 at mLow, Lambert shade 0..255
     std::vector<const int64_t*> mQ; ///< at mLow, row-major; nullptr where no Q
+    std::vector<int32_t> mSegment;  ///< at mLow, row-major, 0 where none; empty without scene.segment
 };
 
 } // namespace vdbpaint

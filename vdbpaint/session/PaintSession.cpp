@@ -67,6 +67,19 @@ bool PaintSession::applyStroke(const Stroke& stroke, const VoxelFilter& keep, bo
         mUnsaved = mLabelsChangedSinceSnapshot = true;
         return true;
     }
+    return record(std::move(edit), extendLast);
+}
+
+bool PaintSession::applyEdit(const std::function<UserLabelEdit(Scene&)>& edit, bool extendLast)
+{
+    ensureFresh();
+    UserLabelEdit made = edit(mScene);
+    noteUserLabelEdit(*mSolver, made);
+    return record(std::move(made), extendLast);
+}
+
+bool PaintSession::record(UserLabelEdit edit, bool extendLast)
+{
     if (edit.changes.empty()) return false;
     if (extendLast && !mUndo.empty()) {
         // Segments of one drag paint one class (or erase), so no voxel changes twice.

@@ -35,6 +35,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -90,6 +91,11 @@ public:
     /// segments of one brush drag undo together (the caller passes true once a segment of the
     /// drag was recorded). @throw InputError for a bad stroke (unknown class, radius <= 0).
     bool applyStroke(const Stroke& stroke, const VoxelFilter& keep = {}, bool extendLast = false);
+    /// Runs @a edit, a change of the user labels made by other means than a stroke (e.g.
+    /// paintSegments, on the scene it is given), tells the solver, and records it for undo as
+    /// applyStroke does (@a extendLast too). Returns false when it changed nothing.
+    /// @throw what @a edit throws (InputError for bad input).
+    bool applyEdit(const std::function<UserLabelEdit(Scene&)>& edit, bool extendLast = false);
     /// Undoes the last recorded stroke / redoes the last undone one; false when there is none.
     /// Enclose strokes are not undoable (their unary source stays); undo skips past them.
     bool undo();
@@ -137,6 +143,8 @@ public:
     void save(const std::filesystem::path& file, bool autosave = false);
 
 private:
+    /// Records @a edit for undo (joined to the last one with @a extendLast); false when it is empty.
+    bool record(UserLabelEdit edit, bool extendLast);
     /// Moves the last edit of @a from to @a to, redoing it (@a forward) or undoing it.
     bool replayEdit(std::vector<UserLabelEdit>& from, std::vector<UserLabelEdit>& to, bool forward);
     void startTraining();
