@@ -20,36 +20,60 @@ constexpr size_t kSuggestionCount = 10;
 
 void Viewer::labelsChanged()
 {
-    if (!mSuggestions) return;
-    mSuggestions.reset();
-    updateSuggestionMarkers(std::nullopt);
+    ++mLabelGeneration;
+    updateSuggestionMarkers(std::nullopt); // they were found for the labels before
 }
 
 void Viewer::nextSuggestion()
 {
-    std::string found;
-    if (!mSuggestions) {
-        // Q lives in scene.labelQ as the solver updates it: the suggestions read the current labels.
-        const auto start = Clock::now();
-        try {
-            mSuggestions = suggestPaintSpots(mSession->scene(), SuggestionParams{}, kSuggestionCount);
-        }
-        catch (const std::exception& e) {
-            message(fmt::format("no suggestions: {}", e.what()));
-            return;
-        }
-        mNextSuggestion = 0;
-        found = fmt::format(" (found in {:.0f} ms)", msSince(start));
+    if (mSuggesting.valid()) {
+        message("still looking for paint suggestions");
+        return;
     }
+    if (mSuggestions && mSuggestionGeneration != mLabelGeneration) mSuggestions.reset();
+    if (!mSuggestions) startSuggestions();
+    else showNextSuggestion("");
+}
+
+void Viewer::startSuggestions()
+{
+    // A second or more on a room: the worker reads a copy of the labels that mean-field and the
+    // brush change meanwhile, and the sdf (fusion waits for it).
+    auto snapshot = std::make_shared<Scene>(mSession->scene());
+    for (openvdb::Int32Grid::Ptr* grid : {&snapshot->userLabel, &snapshot->forestLabel})
+        if (*grid) *grid = (*grid)->deepCopy();
+    if (snapshot->labelQ) snapshot->labelQ = snapshot->labelQ->deepCopy();
+    mSuggestionGeneration = mLabelGeneration;
+    mSuggestionStart = Clock::now();
+    mSuggesting = std::async(std::launch::async, [snapshot] { return suggestPaintSpots(*snapshot, SuggestionParams{}, kSuggestionCount); });
+    message("looking for paint suggestions");
+}
+
+void Viewer::takeSuggestions()
+{
+    if (!mSuggesting.valid() || mSuggesting.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+    try {
+        mSuggestions = mSuggesting.get();
+    }
+    catch (const std::exception& e) {
+        message(fmt::format("no suggestions: {}", e.what()));
+        return;
+    }
+    mNextSuggestion = 0;
+    showNextSuggestion(fmt::format(" (found in {:.0f} ms)", msSince(mSuggestionStart)));
+}
+
+void Viewer::showNextSuggestion(const std::string& note)
+{
     if (mSuggestions->empty()) {
-        message("no suggestions: no uncertain surface is left away from the strokes" + found);
+        message("no suggestions: no uncertain surface is left away from the strokes" + note);
         return;
     }
     const size_t i = mNextSuggestion++ % mSuggestions->size();
     const Suggestion& s = (*mSuggestions)[i];
     lookAtSurface(Eigen::Vector3d(s.position.x(), s.position.y(), s.position.z()));
     updateSuggestionMarkers(i);
-    message(fmt::format("suggestion {} of {}: {}{}", i + 1, mSuggestions->size(), s.why, found));
+    message(fmt::format("suggestion {} of {}: {}{}", i + 1, mSuggestions->size(), s.why, note));
 }
 
 bool Viewer::ensureSegments()

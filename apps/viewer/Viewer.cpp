@@ -43,7 +43,8 @@ Viewer::Viewer(const ViewerOptions& options) : mOptions(options), mSaveAtExit(!o
 
 Viewer::~Viewer()
 {
-    if (mPendingView.valid()) mPendingView.wait(); // it reads the scene
+    if (mPendingView.valid()) mPendingView.wait(); // they read the scene
+    if (mSuggesting.valid()) mSuggesting.wait();
 }
 
 double ViewerStats::median(std::vector<double> v)
@@ -108,7 +109,9 @@ void Viewer::stepSequence()
         message("end of the sequence");
         return;
     }
-    if (mPendingView.valid()) mPendingView.wait(); // it reads the grids fusion writes
+    // They read the grids fusion writes.
+    if (mPendingView.valid()) mPendingView.wait();
+    if (mSuggesting.valid()) mSuggesting.wait();
     try {
         mSequence->fuseNext();
     }
@@ -314,6 +317,7 @@ void Viewer::frame()
 {
     if (mQuit) return;
     if (mPlaying) stepSequence();
+    takeSuggestions();
     // While the camera moves, rendering has the machine; while the user paints, mean-field works
     // around the brush.
     if (cameraSettled()) mLastTick = mSession->tick(kStepBudgetMs, mDrag.active ? mDrag.last : std::nullopt);

@@ -129,6 +129,12 @@ private:
 
     // Painting aids (PaintingAids.cpp).
     void nextSuggestion();
+    /// Finds the suggestions on a worker thread, from a snapshot of the labels.
+    void startSuggestions();
+    /// In each frame: once the worker's suggestions are there, shows the first.
+    void takeSuggestions();
+    /// Turns to the next cached suggestion and says why; @a note is added to the message.
+    void showNextSuggestion(const std::string& note);
     void toggleSegmentsView();
     void toggleSnapBrush();
     /// Makes scene.segment (default SegmentationParams) when it is missing or stale; false, with
@@ -177,7 +183,7 @@ private:
     void updateFrustum();
     void updateInset();
     void updateLasso();
-    /// Rings at the cached suggestions, the one at @a current highlighted; none without them.
+    /// Rings at the cached suggestions, the one at @a current highlighted; without it, none.
     void updateSuggestionMarkers(std::optional<size_t> current);
     void updateText();
     std::string statusText() const;
@@ -205,8 +211,12 @@ private:
     bool mSnapBrush = false;
     bool mSegmentsStale = false; ///< the volume grew (fusion) since scene.segment was made
     DisplayMode mDisplayBeforeSegments = DisplayMode::Blend;
-    std::optional<std::vector<Suggestion>> mSuggestions; ///< cached until the labels change
+    std::optional<std::vector<Suggestion>> mSuggestions; ///< cached while the labels stay as they were
+    std::future<std::vector<Suggestion>> mSuggesting;    ///< being found on a worker thread
     size_t mNextSuggestion = 0;
+    /// Counts label changes; the suggestions are valid for the count they were started at.
+    size_t mLabelGeneration = 0, mSuggestionGeneration = 0;
+    Clock::time_point mSuggestionStart;
     Drag mDrag;
     std::optional<Clock::time_point> mStrokeTime; ///< for the latency figure
     bool mQuitAsked = false, mQuit = false;

@@ -455,9 +455,11 @@ void Viewer::updateBrushRing(const std::optional<Eigen::Vector3d>& at)
 
 void Viewer::updateSuggestionMarkers(std::optional<size_t> current)
 {
+    if (!mSpotsActor) return; // no window yet (a sequence's first frame)
+    if (mSpotsActor->GetVisibility() || mCurrentSpotActor->GetVisibility()) mTextDirty = true; // a redraw without them
     mSpotsActor->VisibilityOff();
     mCurrentSpotActor->VisibilityOff();
-    if (!mSuggestions || mSuggestions->empty()) return;
+    if (!current || !mSuggestions || mSuggestions->empty()) return;
     const double lift = 0.5 * mSession->scene().voxelSize();
     vtkNew<vtkPoints> points, currentPoints;
     vtkNew<vtkCellArray> lines, currentLines;
@@ -465,7 +467,7 @@ void Viewer::updateSuggestionMarkers(std::optional<size_t> current)
         const openvdb::Vec3d& p = (*mSuggestions)[i].position;
         const Eigen::Vector3d at(p.x(), p.y(), p.z()), n = surfaceNormal(at);
         // The current spot: a ring of the brush's size inside a wider one; the others: a small ring.
-        if (current && i == *current) {
+        if (i == *current) {
             appendRing(currentPoints, currentLines, at, n, mBrushRadius, lift);
             appendRing(currentPoints, currentLines, at, n, 2.0 * mBrushRadius, lift);
         }
@@ -479,7 +481,6 @@ void Viewer::updateSuggestionMarkers(std::optional<size_t> current)
     mCurrentSpot->Modified();
     mSpotsActor->SetVisibility(points->GetNumberOfPoints() > 0);
     mCurrentSpotActor->SetVisibility(currentPoints->GetNumberOfPoints() > 0);
-    mTextDirty = true;
 }
 
 void Viewer::updateLasso()
