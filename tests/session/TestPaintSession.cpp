@@ -2,6 +2,7 @@
 #include "SessionFixtures.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/SegmentPaint.h"
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 #include "vdbpaint/session/PaintSession.h"
@@ -72,6 +73,26 @@ TEST(PaintSession, AStrokeSpreadsOverTheTicksAndUndoesAsOneDrag)
     ASSERT_TRUE(session.redo());
     EXPECT_EQ(session.scene().userLabel->activeVoxelCount(), bothStrokes);
     EXPECT_FALSE(session.redo());
+}
+
+TEST(PaintSession, AnEditOfAnotherKindSpreadsAndUndoesAsAStroke)
+{
+    Scene scene = slabScene();
+    // One segment: the front face's red half.
+    scene.segment = scene.createLabelGrid("segment");
+    for (int x = -kSlabHalfWidth; x < 0; ++x)
+        for (int y = -kSlabHalfWidth; y < kSlabHalfWidth; ++y) scene.segment->tree().setValueOn(openvdb::Coord(x, y, 0), 7);
+    PaintSession session(std::move(scene), SessionParams{});
+    EXPECT_FALSE(session.applyEdit([](Scene& s) { return paintSegments(s, 1, {}); })) << "an empty edit is not recorded";
+    ASSERT_TRUE(session.applyEdit([](Scene& s) { return paintSegments(s, 1, {7}); }));
+    EXPECT_EQ(session.undoCount(), 1u);
+    EXPECT_TRUE(session.unsaved());
+    EXPECT_EQ(session.scene().userLabel->activeVoxelCount(), size_t(kSlabHalfWidth) * 2 * kSlabHalfWidth);
+    // The solver was told: Q follows the painted voxels.
+    ASSERT_TRUE(tickUntil(session, [&] { return qClass(session.scene(), -38, 30) == 1; }));
+    EXPECT_THROW(session.applyEdit([](Scene& s) { return paintSegments(s, 0, {7}); }), InputError);
+    ASSERT_TRUE(session.undo());
+    EXPECT_EQ(session.scene().userLabel->activeVoxelCount(), 0u);
 }
 
 TEST(PaintSession, AFocusedTickLeavesFarLeavesForLater)
