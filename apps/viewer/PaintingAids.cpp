@@ -126,8 +126,9 @@ void Viewer::toggleSnapBrush()
 
 bool Viewer::snapPaint(const Stroke& stroke)
 {
+    // The segments are those of when the brush was turned on: making them again while a
+    // sequence fuses would cost seconds a dab.
     Scene& scene = mSession->scene();
-    if (!ensureSegments()) return false;
     std::vector<int32_t> ids = segmentsUnderBrush(scene, stroke.radius, stroke.points, mView->visibleVoxels(scene));
     // The segments this drag painted already are whole: only new ones are painted.
     ids.erase(std::remove_if(ids.begin(), ids.end(), [&](int32_t id) { return mDrag.snapped.count(id) > 0; }), ids.end());

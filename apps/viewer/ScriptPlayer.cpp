@@ -86,6 +86,9 @@ void Viewer::scriptKey(const ScriptEvent& e)
     const char code = name.size() == 1 ? name[0] : name == "space" ? ' ' : 0;
     mInteractor->SetKeyEventInformation(ctrl, shift, code, 1, name.c_str());
     mInteractor->InvokeEvent(vtkCommand::KeyPressEvent);
+    // Paint suggestions come from a worker thread: a script waits for them, whatever the load, so
+    // that the next event sees the camera they turn to.
+    if (mSuggesting.valid()) mSuggesting.wait();
     frame();
 }
 
