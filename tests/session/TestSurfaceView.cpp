@@ -75,3 +75,21 @@ TEST(SurfaceView, ComposeShowsTheCurrentMpmClassThroughQ)
     const cv::Mat colour = view.compose(scene, DisplayMode::Colour, {});
     EXPECT_EQ(hiddenView.at<cv::Vec3b>(60, 80), colour.at<cv::Vec3b>(60, 80));
 }
+
+TEST(SurfaceView, TheSegmentsModeShowsOneColourPerSegmentOnceRelinked)
+{
+    Scene scene = slabScene();
+    const SurfaceView before(scene, slabCamera(), slabPose());
+    const cv::Vec3b grey = before.compose(scene, DisplayMode::Segments, {}).at<cv::Vec3b>(60, 40);
+    EXPECT_EQ(grey[0], grey[2]) << "no segment grid: grey";
+    // Segments 1 (x < 0) and 2 (x >= 0) over every band voxel.
+    scene.segment = scene.createLabelGrid("segment");
+    for (auto it = scene.sdf->cbeginValueOn(); it; ++it) scene.segment->tree().setValueOn(it.getCoord(), it.getCoord().x() < 0 ? 1 : 2);
+    SurfaceView view(scene, slabCamera(), slabPose(), 1, {}, false);
+    view.relink(scene);
+    const cv::Mat segments = view.compose(scene, DisplayMode::Segments, {});
+    const cv::Vec3b left = segments.at<cv::Vec3b>(60, 40), otherLeft = segments.at<cv::Vec3b>(20, 20), right = segments.at<cv::Vec3b>(60, 120);
+    EXPECT_LT(cv::norm(cv::Vec3i(left) - cv::Vec3i(otherLeft)), 15.0) << "one colour per segment (shaded): " << left << " " << otherLeft;
+    EXPECT_GT(cv::norm(cv::Vec3i(left) - cv::Vec3i(right)), 30.0) << left << " " << right;
+    EXPECT_NE(left, view.compose(scene, DisplayMode::Colour, {}).at<cv::Vec3b>(60, 40));
+}
