@@ -70,7 +70,7 @@ const std::vector<KeyBinding>& Viewer::keyMap()
              v.mLassoTool = !v.mLassoTool;
              v.message(v.mLassoTool ? "lasso tool: drag around an object to enclose it" : "brush tool");
          }},
-        {false, {"g"}, "g", "go to the next paint suggestion (where the labels are least sure)",
+        {false, {"g"}, "g", "next paint suggestion (where labels are unsure)",
          [](Viewer& v, const KeyEvent&) { v.nextSuggestion(); }},
         {false, {"m"}, "m", "segments view on/off (surface segments in colour)", [](Viewer& v, const KeyEvent&) { v.toggleSegmentsView(); }},
         {false, {"b"}, "b", "snap brush on/off (paints whole segments)", [](Viewer& v, const KeyEvent&) { v.toggleSnapBrush(); }},
