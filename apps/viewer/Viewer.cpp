@@ -43,7 +43,8 @@ Viewer::Viewer(const ViewerOptions& options) : mOptions(options), mSaveAtExit(!o
 
 Viewer::~Viewer()
 {
-    if (mPendingView.valid()) mPendingView.wait(); // it reads the scene
+    if (mPendingView.valid()) mPendingView.wait(); // they read the scene
+    if (mSuggesting.valid()) mSuggesting.wait();
 }
 
 double ViewerStats::median(std::vector<double> v)
@@ -108,7 +109,9 @@ void Viewer::stepSequence()
         message("end of the sequence");
         return;
     }
-    if (mPendingView.valid()) mPendingView.wait(); // it reads the grids fusion writes
+    // They read the grids fusion writes.
+    if (mPendingView.valid()) mPendingView.wait();
+    if (mSuggesting.valid()) mSuggesting.wait();
     try {
         mSequence->fuseNext();
     }
@@ -118,6 +121,8 @@ void Viewer::stepSequence()
         return;
     }
     updateBounds();
+    labelsChanged();
+    mSegmentsStale = mSession->scene().segment != nullptr;
     if (mFollow && mWindow) resetCamera();
     if (mWindow) {
         updateInset();
@@ -247,9 +252,12 @@ void Viewer::paintSegment(int x, int y)
     stroke.points.push_back(*hit);
     mDrag.last = hit;
     try {
-        if (mSession->applyStroke(stroke, mView->visibleVoxels(mSession->scene()), mDrag.recorded)) {
+        const bool changed = mSnapBrush && !mDrag.erase ? snapPaint(stroke)
+                                                        : mSession->applyStroke(stroke, mView->visibleVoxels(mSession->scene()), mDrag.recorded);
+        if (changed) {
             mDrag.recorded = true;
             if (!mStrokeTime) mStrokeTime = Clock::now();
+            labelsChanged();
         }
     }
     catch (const InputError& e) {
@@ -269,6 +277,7 @@ void Viewer::endDrag()
         try {
             mSession->applyStroke(stroke);
             mStrokeTime = Clock::now();
+            labelsChanged();
             message(fmt::format("enclosed: class {} from the colours inside the lasso", mClass));
         }
         catch (const InputError& e) {
@@ -308,12 +317,14 @@ void Viewer::frame()
 {
     if (mQuit) return;
     if (mPlaying) stepSequence();
+    takeSuggestions();
     // While the camera moves, rendering has the machine; while the user paints, mean-field works
     // around the brush.
     if (cameraSettled()) mLastTick = mSession->tick(kStepBudgetMs, mDrag.active ? mDrag.last : std::nullopt);
     else mLastTick = TickReport{};
     if (!mLastTick.message.empty()) message(mLastTick.message);
     if (mLastTick.topologyChanged && mView) mView->relink(mSession->scene());
+    if (mLastTick.topologyChanged) labelsChanged(); // a prediction arrived, or the solver re-read the volume
     if (mLastTick.qChanged) mImageStale = true;
     if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes) save(true);
     // An idle window is not redrawn: llvmpipe would spend a core on it.

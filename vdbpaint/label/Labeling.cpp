@@ -45,34 +45,35 @@ void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit
 void redoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
 {
     redo(scene, edit);
-    solver.forgetClasses(classesLosingLabels(edit, true));
-    solver.markDirty(edit.bounds());
+    noteUserLabelEdit(scene, solver, edit);
 }
 
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep)
 {
     UserLabelEdit edit;
-    std::vector<int> forget;
     switch (stroke.kind) {
-    case Stroke::Kind::Paint:
-        edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep);
-        // A correction: propagated labels support themselves, so the regions grown before it
-        // would keep what they hold. All are re-grown from the user labels instead, which then
-        // compete as if painted together, whatever their order.
-        if (overrulesPropagation(scene, edit))
-            for (const ClassInfo& c : scene.classes.classes())
-                if (c.id > 0) forget.push_back(c.id);
-        break;
+    case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
     case Stroke::Kind::Solve: break; // a marker for replayStrokes
     }
-    for (int c : classesLosingLabels(edit, true)) forget.push_back(c);
+    noteUserLabelEdit(scene, solver, edit);
+    return edit;
+}
+
+void noteUserLabelEdit(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
+{
+    std::vector<int> forget = classesLosingLabels(edit, true);
+    // A correction: propagated labels support themselves, so the regions grown before it would
+    // keep what they hold. All are re-grown from the user labels instead, which then compete as
+    // if painted together, whatever their order.
+    if (overrulesPropagation(scene, edit))
+        for (const ClassInfo& c : scene.classes.classes())
+            if (c.id > 0) forget.push_back(c.id);
     std::sort(forget.begin(), forget.end());
     forget.erase(std::unique(forget.begin(), forget.end()), forget.end());
     solver.forgetClasses(forget);
     solver.markDirty(edit.bounds());
-    return edit;
 }
 
 ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,

@@ -1,0 +1,140 @@
+// The viewer's painting aids: where to paint next (paint suggestions from Q's uncertainty), the
+// surface segments shown in colour, and the snap brush that paints whole segments.
+#include "viewer/Viewer.h"
+
+#include "vdbpaint/label/SegmentPaint.h"
+#include "vdbpaint/segment/SurfaceSegmentation.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+namespace vdbpaint::viewer {
+
+namespace {
+
+/// Suggestions kept for the suggestion key to cycle through.
+constexpr size_t kSuggestionCount = 10;
+
+} // namespace
+
+void Viewer::labelsChanged()
+{
+    ++mLabelGeneration;
+    updateSuggestionMarkers(std::nullopt); // they were found for the labels before
+}
+
+void Viewer::nextSuggestion()
+{
+    if (mSuggesting.valid()) {
+        message("still looking for paint suggestions");
+        return;
+    }
+    if (mSuggestions && mSuggestionGeneration != mLabelGeneration) mSuggestions.reset();
+    if (!mSuggestions) startSuggestions();
+    else showNextSuggestion("");
+}
+
+void Viewer::startSuggestions()
+{
+    // A second or more on a room: the worker reads a copy of the labels that mean-field and the
+    // brush change meanwhile, and the sdf (fusion waits for it).
+    auto snapshot = std::make_shared<Scene>(mSession->scene());
+    for (openvdb::Int32Grid::Ptr* grid : {&snapshot->userLabel, &snapshot->forestLabel})
+        if (*grid) *grid = (*grid)->deepCopy();
+    if (snapshot->labelQ) snapshot->labelQ = snapshot->labelQ->deepCopy();
+    mSuggestionGeneration = mLabelGeneration;
+    mSuggestionStart = Clock::now();
+    mSuggesting = std::async(std::launch::async, [snapshot] { return suggestPaintSpots(*snapshot, SuggestionParams{}, kSuggestionCount); });
+    message("looking for paint suggestions");
+}
+
+void Viewer::takeSuggestions()
+{
+    if (!mSuggesting.valid() || mSuggesting.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+    try {
+        mSuggestions = mSuggesting.get();
+    }
+    catch (const std::exception& e) {
+        message(fmt::format("no suggestions: {}", e.what()));
+        return;
+    }
+    mNextSuggestion = 0;
+    showNextSuggestion(fmt::format(" (found in {:.0f} ms)", msSince(mSuggestionStart)));
+}
+
+void Viewer::showNextSuggestion(const std::string& note)
+{
+    if (mSuggestions->empty()) {
+        message("no suggestions: no uncertain surface is left away from the strokes" + note);
+        return;
+    }
+    const size_t i = mNextSuggestion++ % mSuggestions->size();
+    const Suggestion& s = (*mSuggestions)[i];
+    lookAtSurface(Eigen::Vector3d(s.position.x(), s.position.y(), s.position.z()));
+    updateSuggestionMarkers(i);
+    message(fmt::format("suggestion {} of {}: {}{}", i + 1, mSuggestions->size(), s.why, note));
+}
+
+bool Viewer::ensureSegments()
+{
+    Scene& scene = mSession->scene();
+    if (scene.segment && !mSegmentsStale) return true;
+    const auto start = Clock::now();
+    SegmentationStats stats;
+    try {
+        scene.segment = segmentSurface(scene, SegmentationParams{}, &stats);
+    }
+    catch (const std::exception& e) {
+        message(fmt::format("could not segment the surface: {}", e.what()));
+        return false;
+    }
+    mSegmentsStale = false;
+    if (mView) mView->relink(scene);
+    mImageStale = true;
+    message(fmt::format("segments: {} over {} surface voxels, computed in {:.2f} s", stats.segments, stats.surfaceVoxels,
+                        1e-3 * msSince(start)));
+    return true;
+}
+
+void Viewer::toggleSegmentsView()
+{
+    if (mDisplay == DisplayMode::Segments) {
+        mDisplay = mDisplayBeforeSegments;
+        mImageStale = true;
+        return;
+    }
+    if (!ensureSegments()) return;
+    mDisplayBeforeSegments = mDisplay;
+    mDisplay = DisplayMode::Segments;
+    mImageStale = true;
+}
+
+void Viewer::toggleSnapBrush()
+{
+    if (mSnapBrush) {
+        mSnapBrush = false;
+        message("snap brush off: the brush paints the voxels under it");
+        return;
+    }
+    const bool made = !mSession->scene().segment || mSegmentsStale;
+    if (!ensureSegments()) return;
+    mSnapBrush = true;
+    // ensureSegments' line (how many, how long) stays on the status line too.
+    message("snap brush on: a dab paints the whole surface segments it touches" + (made ? "; " + mMessage : std::string()));
+}
+
+bool Viewer::snapPaint(const Stroke& stroke)
+{
+    // The segments are those of when the brush was turned on: making them again while a
+    // sequence fuses would cost seconds a dab.
+    Scene& scene = mSession->scene();
+    std::vector<int32_t> ids = segmentsUnderBrush(scene, stroke.radius, stroke.points, mView->visibleVoxels(scene));
+    // The segments this drag painted already are whole: only new ones are painted.
+    ids.erase(std::remove_if(ids.begin(), ids.end(), [&](int32_t id) { return mDrag.snapped.count(id) > 0; }), ids.end());
+    if (ids.empty()) return false;
+    mDrag.snapped.insert(ids.begin(), ids.end());
+    return mSession->applyEdit([&](Scene& s) { return paintSegments(s, stroke.classId, ids); }, mDrag.recorded);
+}
+
+} // namespace vdbpaint::viewer
