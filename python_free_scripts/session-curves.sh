@@ -5,6 +5,8 @@
 #   - instance mode (--instances, one click per object per round, 10 rounds): mean IoU per object
 #     against clicks per object                                        -> docs/session_instances.png
 # and prints each run's summary lines (strokes to 85/90/95 %, IoU after 1/3/5/10 clicks, NoC).
+# Scans whose curves are already in WORK are not run again (delete them to rerun), so an
+# interrupted run resumes, and a run over finished scans only redraws the plots.
 #
 # Usage: python_free_scripts/session-curves.sh [--no-build] [WORK]
 #   WORK  where the imported scans, strokes and curves go (default $BUILD_DIR/session-curves)
@@ -17,7 +19,7 @@ WORK=""
 for arg in "$@"; do
   case "$arg" in
     --no-build) BUILD=0 ;;
-    -h|--help) sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "session-curves.sh: unknown option '$arg' (try --help)" >&2; exit 2 ;;
     *) WORK="$arg" ;;
   esac
@@ -39,6 +41,10 @@ for path in "${SCANS[@]}"; do
   scan=$(basename "$path")
   rounds=10
   [ "$scan" = scene0000_00 ] && rounds=25
+  if [ -s "$WORK/$scan-instances.tsv" ]; then
+    echo "== $scan: curves already in $WORK (delete $scan-*.tsv to run again)" >&2
+    continue
+  fi
   vdb="$WORK/$scan.vdb"
   [ -s "$vdb" ] || "$V" import "$DATA/$path.labels.ply" --classes "$(dirname "$DATA/$path")/nyu40-classes.txt" -o "$vdb" >/dev/null
   for user in corrective guided random; do
