@@ -61,9 +61,9 @@ done
 
 # Six panels of overall accuracy against strokes; one plot of mean IoU per object against clicks.
 {
-  echo "set terminal pngcairo size 1500,900 font ',10'; set output '$ROOT/docs/session_curves.png'"
+  echo "set terminal pngcairo noenhanced size 1500,900 font ',10'; set output '$ROOT/docs/session_curves.png'"
   echo "set multiplot layout 2,3 title 'Overall accuracy against strokes (5 cm dabs, 10 a round)'"
-  echo "set key bottom right; set grid; set yrange [0.4:1]; set xlabel 'strokes'; set ylabel 'overall accuracy'"
+  echo "set key bottom right; set grid; set yrange [0:1]; set xlabel 'strokes'; set ylabel 'overall accuracy'"
   for path in "${SCANS[@]}"; do
     s=$(basename "$path")
     echo "set title '$s'; plot '$WORK/$s-corrective.tsv' u 1:2 w lp t 'corrective', '$WORK/$s-guided.tsv' u 1:2 w lp t 'guided', '$WORK/$s-random.tsv' u 1:2 w lp t 'random'"
@@ -71,7 +71,7 @@ done
   echo "unset multiplot"
 } | gnuplot
 {
-  echo "set terminal pngcairo size 900,600 font ',10'; set output '$ROOT/docs/session_instances.png'"
+  echo "set terminal pngcairo noenhanced size 900,600 font ',10'; set output '$ROOT/docs/session_instances.png'"
   echo "set title 'Instance mode: mean IoU per object against clicks per object'; set key bottom right; set grid"
   echo "set xlabel 'clicks per object'; set ylabel 'mean IoU per object'; set yrange [0:1]"
   plot="plot"
