@@ -1,6 +1,7 @@
 #pragma once
 // Hand-built scenes for the labelling tests: a plane z = 0 whose two halves (x < 0, x >= 0)
 // differ in colour, with an exact signed distance in the band.
+#include "vdbpaint/label/StrokeFile.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <sstream>
@@ -40,6 +41,26 @@ inline Scene twoColourPlane(const openvdb::Vec3f& left = {0.8f, 0.1f, 0.1f}, con
 inline int surfaceLabel(const Scene& scene, int x, int y)
 {
     return scene.label ? scene.label->tree().getValue(openvdb::Coord(x, y, 0)) : 0;
+}
+
+/// A one-point paint stroke (a dab) of @a radius metres at (x, y) on the plane.
+inline Stroke paintAt(int classId, double x, double y, double radius = 0.03)
+{
+    Stroke s;
+    s.kind = Stroke::Kind::Paint;
+    s.classId = classId;
+    s.radius = radius;
+    s.points = {Eigen::Vector3d(x, y, 0.0)};
+    return s;
+}
+
+/// Fraction of the surface voxels of the half-plane (x < 0 or x >= 0) with label @a id.
+inline double halfFraction(const Scene& scene, bool left, int id)
+{
+    int hits = 0, total = 0;
+    for (int x = left ? -kPlaneHalfWidth : 0; x < (left ? 0 : kPlaneHalfWidth); ++x)
+        for (int y = -kPlaneHalfWidth; y < kPlaneHalfWidth; ++y, ++total) hits += surfaceLabel(scene, x, y) == id;
+    return double(hits) / total;
 }
 
 } // namespace vdbpaint::test

@@ -11,24 +11,6 @@ using namespace vdbpaint::test;
 
 namespace {
 
-Stroke dabAt(int classId, double x, double y)
-{
-    Stroke s;
-    s.classId = classId;
-    s.radius = 0.03;
-    s.points = {Eigen::Vector3d(x, y, 0.0)};
-    return s;
-}
-
-/// Fraction of the surface voxels of the left (x < 0) or right half with label @a id.
-double halfFraction(const Scene& scene, bool left, int id)
-{
-    int hits = 0, total = 0;
-    for (int x = left ? -kPlaneHalfWidth : 0; x < (left ? 0 : kPlaneHalfWidth); ++x)
-        for (int y = -kPlaneHalfWidth; y < kPlaneHalfWidth; ++y, ++total) hits += surfaceLabel(scene, x, y) == id;
-    return double(hits) / total;
-}
-
 TEST(Correction, APaintOverAPropagatedLabelRegrowsTheLabels)
 {
     // One colour: nothing stops the first stroke, which labels the whole plane.
@@ -36,12 +18,12 @@ TEST(Correction, APaintOverAPropagatedLabelRegrowsTheLabels)
     MeanFieldParams params;
     params.thetaSegment = 0.0;
     MeanFieldSolver solver(scene, params);
-    applyStroke(scene, solver, dabAt(1, -0.2, 0.0));
+    applyStroke(scene, solver, paintAt(1, -0.2, 0.0));
     ASSERT_TRUE(solveToConvergence(solver, 400).converged);
     solver.writeLabels();
     ASSERT_GT(halfFraction(scene, false, 1), 0.99);
     // A dab of class 2 on the right, where mean-field said 1: the two now share the plane.
-    applyStroke(scene, solver, dabAt(2, 0.2, 0.0));
+    applyStroke(scene, solver, paintAt(2, 0.2, 0.0));
     ASSERT_TRUE(solveToConvergence(solver, 400).converged);
     solver.writeLabels();
     EXPECT_GT(halfFraction(scene, true, 1), 0.9);
@@ -55,9 +37,9 @@ TEST(Correction, TheResultDoesNotDependOnTheOrderOfTheStrokes)
         MeanFieldParams params;
         params.thetaSegment = 0.0;
         MeanFieldSolver solver(scene, params);
-        applyStroke(scene, solver, dabAt(swap ? 2 : 1, swap ? 0.2 : -0.2, 0.0));
+        applyStroke(scene, solver, paintAt(swap ? 2 : 1, swap ? 0.2 : -0.2, 0.0));
         solveToConvergence(solver, 400);
-        applyStroke(scene, solver, dabAt(swap ? 1 : 2, swap ? -0.2 : 0.2, 0.0));
+        applyStroke(scene, solver, paintAt(swap ? 1 : 2, swap ? -0.2 : 0.2, 0.0));
         solveToConvergence(solver, 400);
         solver.writeLabels();
         return scene;

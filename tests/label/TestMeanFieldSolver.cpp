@@ -16,16 +16,6 @@ using namespace vdbpaint::test;
 
 namespace {
 
-Stroke paintAt(int classId, double x, double y, double radius = 0.03)
-{
-    Stroke s;
-    s.kind = Stroke::Kind::Paint;
-    s.classId = classId;
-    s.radius = radius;
-    s.points = {Eigen::Vector3d(x, y, 0.0)};
-    return s;
-}
-
 /// Brush strokes across the left (red) and the right (blue) half.
 Stroke strokeOnLeft(int classId)
 {
@@ -48,18 +38,6 @@ MeanFieldParams paramsFor(MeanFieldMethod method)
     p.method = method;
     p.thetaBackground = 5.5;
     return p;
-}
-
-/// Fraction of surface voxels of the half-plane (x < 0 or x >= 0) with label @a id.
-double halfFraction(const Scene& scene, bool left, int id)
-{
-    int hits = 0, total = 0;
-    for (int x = left ? -kPlaneHalfWidth : 0; x < (left ? 0 : kPlaneHalfWidth); ++x)
-        for (int y = -kPlaneHalfWidth; y < kPlaneHalfWidth; ++y) {
-            ++total;
-            hits += surfaceLabel(scene, x, y) == id;
-        }
-    return double(hits) / total;
 }
 
 class MeanFieldBothMethods : public ::testing::TestWithParam<MeanFieldMethod> {};

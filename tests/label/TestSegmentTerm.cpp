@@ -12,15 +12,6 @@ using namespace vdbpaint::test;
 
 namespace {
 
-Stroke dabAt(int classId, double x, double y)
-{
-    Stroke s;
-    s.classId = classId;
-    s.radius = 0.03;
-    s.points = {Eigen::Vector3d(x, y, 0.0)};
-    return s;
-}
-
 /// A plane of one colour, whose segments are those of the two-colour plane (split at x = 0): the
 /// pairwise kernels see no edge there, only the segment term does.
 Scene uniformPlaneWithTwoSegments()
@@ -45,8 +36,8 @@ Scene labelled(double thetaSegment)
     MeanFieldParams params;
     params.thetaSegment = thetaSegment;
     MeanFieldSolver solver(scene, params);
-    applyStroke(scene, solver, dabAt(1, -0.25, 0.0));
-    applyStroke(scene, solver, dabAt(2, 0.05, 0.0));
+    applyStroke(scene, solver, paintAt(1, -0.25, 0.0));
+    applyStroke(scene, solver, paintAt(2, 0.05, 0.0));
     EXPECT_TRUE(solveToConvergence(solver, 400).converged);
     solver.writeLabels();
     return scene;

@@ -106,11 +106,8 @@ std::vector<Stroke> randomDabs(const Scene& scene, const std::vector<GtVoxel>& p
     return dabs;
 }
 
-/// The class of the ground-truth voxel nearest @a ijk within @a reach voxels (the smaller offset
-/// among equals), 0 when there is none: what a user sees where the dab lands (the scans' ground
-/// truth is a sample of the surface, sparser than its voxels; the guided user looks two dab
-/// radii around).
-int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk, int reach)
+/// The offsets within @a reach voxels, nearest first (in x-major order among equals).
+std::vector<Coord> offsetsByDistance(int reach)
 {
     std::vector<Coord> offsets;
     for (int x = -reach; x <= reach; ++x)
@@ -118,6 +115,14 @@ int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk, 
             for (int z = -reach; z <= reach; ++z)
                 if (x * x + y * y + z * z <= reach * reach) offsets.emplace_back(x, y, z);
     std::stable_sort(offsets.begin(), offsets.end(), [](const Coord& a, const Coord& b) { return a.asVec3d().lengthSqr() < b.asVec3d().lengthSqr(); });
+    return offsets;
+}
+
+/// The class of the ground-truth voxel nearest @a ijk among @a offsets (offsetsByDistance), 0
+/// when there is none: what a user sees where the dab lands (the scans' ground truth is a sample
+/// of the surface, sparser than its voxels; the guided user looks two dab radii around).
+int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk, const std::vector<Coord>& offsets)
+{
     for (const Coord& o : offsets)
         if (int32_t v = 0; gt.probeValue(ijk + o, v) && v != 0) return v;
     return 0;
@@ -129,14 +134,14 @@ std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const open
     openvdb::Int32Grid::ConstAccessor truth = gt.getConstAccessor();
     SuggestionParams suggest;
     suggest.radius = params.radius;
-    const int reach = std::max(2, static_cast<int>(std::floor(2.0 * params.radius / gt.voxelSize()[0])));
+    const std::vector<Coord> around = offsetsByDistance(std::max(2, static_cast<int>(std::floor(2.0 * params.radius / gt.voxelSize()[0]))));
     std::set<Coord> passed; // spots without ground truth nearby
     std::vector<Stroke> dabs;
     while (dabs.size() < size_t(params.perRound)) {
         bool painted = false;
         for (const Suggestion& s : suggestPaintSpots(scene, suggest, std::numeric_limits<size_t>::max())) {
             if (passed.count(s.ijk)) continue;
-            const int cls = nearestGroundTruth(truth, s.ijk, reach);
+            const int cls = nearestGroundTruth(truth, s.ijk, around);
             if (cls == 0) {
                 passed.insert(s.ijk);
                 continue;
