@@ -7,8 +7,9 @@
 // 8 cm truncation; "gt_label" from the NYU40 vertex labels, class table nyu40-classes.txt), each
 // with its own estimated SceneFrame. Without the data every benchmark is skipped with an error.
 //
-// BM_FeatureComparison/<kind> (kind: vop, box_colour_difference, colour_probe, depth_probe; the
-// default parameters of VopParams / BoxPairParams / ProbeParams):
+// BM_FeatureComparison/<kind> (kind: vop, vop_paper, box_colour_difference, colour_probe,
+// depth_probe; the default parameters of VopParams / BoxPairParams / ProbeParams, and
+// paperVopParams() for vop_paper: the paper's 13 x 13 pixels of 1 cm without the geometric context):
 // - Training: StreamingForest with default ForestParams (8 trees, seed 1) and the feature's schema
 //   {dimension(), pairable()}. Each epoch draws 1000 voxels per class (TrainingSampler
 //   on scene0000_00's gt_label, seed 1: min(1000, class size) of every class present), computes
@@ -57,7 +58,7 @@ using namespace vdbpaint;
 constexpr int kDefaultEpochs = 60;
 constexpr int kPerClass = 1000;
 
-enum class FeatureKind { Vop, BoxColourDifference, ColourProbe, DepthProbe };
+enum class FeatureKind { Vop, VopPaper, BoxColourDifference, ColourProbe, DepthProbe };
 
 int epochs()
 {
@@ -115,6 +116,7 @@ std::unique_ptr<VoxelFeatures> makeFeatures(FeatureKind kind, const Scene& scene
 {
     switch (kind) {
     case FeatureKind::Vop: return std::make_unique<VoxelOrientedPatch>(scene, frame);
+    case FeatureKind::VopPaper: return std::make_unique<VoxelOrientedPatch>(scene, frame, paperVopParams());
     case FeatureKind::BoxColourDifference: return std::make_unique<BoxColourDifference>(scene, frame);
     case FeatureKind::ColourProbe: return std::make_unique<ColourProbe>(scene, frame);
     case FeatureKind::DepthProbe: return std::make_unique<DepthProbe>(scene, frame);
@@ -187,6 +189,7 @@ void BM_FeatureComparison(benchmark::State& state, FeatureKind kind)
 }
 
 BENCHMARK_CAPTURE(BM_FeatureComparison, vop, FeatureKind::Vop)->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FeatureComparison, vop_paper, FeatureKind::VopPaper)->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_FeatureComparison, box_colour_difference, FeatureKind::BoxColourDifference)
     ->Iterations(1)
     ->UseRealTime()

@@ -53,7 +53,7 @@ void addPredictCommand(CLI::App& app)
         const StreamingForest forest = loadForest(args->model);
         if (scene.classes.size() < 2) throw InputError(fmt::format("{}: the scene has no classes; give --classes FILE", args->input));
         const SceneFrame frame = estimateSceneFrame(scene, upOption(args->up));
-        const VoxelOrientedPatch features(scene, frame);
+        const VoxelOrientedPatch features(scene, frame, vopParamsFromLayout(forest.featureLayout()));
         ForestPredictionStats stats;
         const openvdb::Int64Grid::Ptr predictions = predictBand(scene, features, forest, &stats, temperedPrior(forest.classPrior(), args->priorPower));
         scene.forestLabel = predictionLabels(*predictions, scene);

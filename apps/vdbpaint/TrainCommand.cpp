@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <memory>
+#include <map>
 #include <optional>
 
 namespace vdbpaint::cli {
@@ -49,6 +50,25 @@ void addTrainCommand(CLI::App& app)
     cmd->add_option("--splits", args->params.forest.maxSplitsPerUpdate, "Leaves split per tree per epoch at most (the paper: 4)")
         ->check(CLI::Range(1, 1024))
         ->capture_default_str();
+    cmd->add_option("--patch", args->params.features.patchSize, "Voxel-oriented patch: pixels along a side (odd)")
+        ->check(CLI::Range(3, 31))
+        ->capture_default_str();
+    cmd->add_option("--pixel", args->params.features.pixelSize, "Voxel-oriented patch: pixel size, metres")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_flag("!--no-context", args->params.features.geometricContext,
+                  "Leave out the geometric context (local shape at three scales, height below the ceiling, distance to the room's outline): "
+                  "the paper's patch, normal angle and height only");
+    const std::map<std::string, TrainingSource> sources{
+        {"labels", TrainingSource::Labels}, {"user", TrainingSource::User}, {"confident", TrainingSource::Confident}};
+    cmd->add_option("--train-on", args->params.source,
+                    "Voxels to learn from: labels (strokes and propagation), user (strokes only), confident (strokes and propagated voxels "
+                    "whose Q is at least --min-confidence)")
+        ->transform(CLI::CheckedTransformer(sources, CLI::ignore_case))
+        ->capture_default_str();
+    cmd->add_option("--min-confidence", args->params.minConfidence, "With --train-on confident: the least Q of a propagated voxel, 0..1")
+        ->check(CLI::Range(0.0f, 1.0f))
+        ->capture_default_str();
     cmd->callback([args] {
         // A leaf must be evaluated to be split.
         args->params.forest.maxEvaluationsPerUpdate = std::max(args->params.forest.maxEvaluationsPerUpdate, args->params.forest.maxSplitsPerUpdate);
@@ -56,7 +76,11 @@ void addTrainCommand(CLI::App& app)
         std::vector<SceneFrame> frames;
         for (const std::string& file : args->inputs) {
             scenes.push_back(Scene::load(file));
-            if (!scenes.back().label) throw InputError(fmt::format("{}: no 'label' grid to train on (run vdbpaint label first)", file));
+            try {
+                trainingLabels(scenes.back(), args->params);
+            } catch (const InputError& e) {
+                throw InputError(fmt::format("{}: {}", file, e.what()));
+            }
             frames.push_back(estimateSceneFrame(scenes.back(), upOption(args->up)));
             const SceneFrame& f = frames.back();
             spdlog::info("{}: up ({:.2f}, {:.2f}, {:.2f}) {}, floor at {:.3f} m", file, f.up.x(), f.up.y(), f.up.z(),

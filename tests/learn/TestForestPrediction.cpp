@@ -54,7 +54,7 @@ TEST(ForestPrediction, ForestTrainedOnPaintedColoursLabelsTheBand)
     EXPECT_GT(double(right) / total, 0.95) << right << " of " << total;
 }
 
-TEST(ForestPrediction, UserLabelledVoxelsAreNotPredicted)
+TEST(ForestPrediction, UserLabelledVoxelsArePredictedButNotBlendedIntoQ)
 {
     Scene scene = labelledPlane();
     const StreamingForest forest = planeForest(scene);
@@ -62,8 +62,12 @@ TEST(ForestPrediction, UserLabelledVoxelsAreNotPredicted)
     scene.userLabel->tree().setValue(openvdb::Coord(5, 5, 0), 1);
     const VoxelOrientedPatch vop(scene, estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1)));
     const auto predictions = predictBand(scene, vop, forest);
-    EXPECT_FALSE(predictions->tree().isValueOn(openvdb::Coord(5, 5, 0)));
+    EXPECT_TRUE(predictions->tree().isValueOn(openvdb::Coord(5, 5, 0))); // forest_label covers every band voxel
     EXPECT_TRUE(predictions->tree().isValueOn(openvdb::Coord(6, 5, 0)));
+    scene.labelQ.reset();
+    blendPredictions(scene, *predictions, 0.5f);
+    EXPECT_FALSE(scene.labelQ->tree().isValueOn(openvdb::Coord(5, 5, 0))); // the stroke keeps its own label
+    EXPECT_TRUE(scene.labelQ->tree().isValueOn(openvdb::Coord(6, 5, 0)));
 }
 
 TEST(ForestPrediction, TemperedPriorRaisesTheSharesToThePower)

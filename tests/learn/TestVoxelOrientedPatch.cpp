@@ -45,6 +45,10 @@ Scene plane(int axis, int facing, const ColourAt& colourAt, int halfWidth = kHal
     return scene;
 }
 
+/// The paper's patch (13 x 13 pixels of 1 cm) without the geometric context: the layout these
+/// tests check pixel by pixel.
+const VopParams kPaper = paperVopParams();
+
 SceneFrame zUp()
 {
     SceneFrame f;
@@ -156,8 +160,11 @@ TEST(VoxelOrientedPatch, LayoutAndParameterChecks)
 {
     const Scene scene = plane(2, 1, [](int, int) { return kGrey; });
     const VoxelOrientedPatch vop(scene, zUp());
-    EXPECT_EQ(vop.pairable(), 13 * 13 * 3);
-    EXPECT_EQ(vop.dimension(), 13 * 13 * 3 + 2);
+    EXPECT_EQ(vop.pairable(), 7 * 7 * 3);
+    EXPECT_EQ(vop.dimension(), 7 * 7 * 3 + 2 + 3 * GeometricContext::kShapeValues + GeometricContext::kRoomValues);
+    const VoxelOrientedPatch paper(scene, zUp(), kPaper);
+    EXPECT_EQ(paper.pairable(), 13 * 13 * 3);
+    EXPECT_EQ(paper.dimension(), 13 * 13 * 3 + 2);
     VopParams even;
     even.patchSize = 12;
     EXPECT_THROW(VoxelOrientedPatch(scene, zUp(), even), InputError);
@@ -169,11 +176,29 @@ TEST(VoxelOrientedPatch, LayoutAndParameterChecks)
     EXPECT_THROW(VoxelOrientedPatch(scene, notUnit), InputError);
 }
 
+TEST(VoxelOrientedPatch, LayoutTextRoundTrips)
+{
+    VopParams params;
+    params.patchSize = 7;
+    params.pixelSize = 0.02;
+    params.geometricContext = false;
+    const VopParams back = vopParamsFromLayout(vopLayout(params));
+    EXPECT_EQ(back.patchSize, 7);
+    EXPECT_DOUBLE_EQ(back.pixelSize, 0.02);
+    EXPECT_FALSE(back.geometricContext);
+    const VopParams legacy = vopParamsFromLayout("");
+    EXPECT_EQ(legacy.patchSize, 13);
+    EXPECT_FALSE(legacy.geometricContext);
+    EXPECT_THROW(vopParamsFromLayout("box patch=7 pixel=0.02 context=1"), InputError);
+    EXPECT_THROW(vopParamsFromLayout("vop patch=x pixel=0.02 context=1"), InputError);
+    EXPECT_THROW(vopParamsFromLayout("vop patch=7 pixel=0.02 context=1 more"), InputError);
+}
+
 TEST(VoxelOrientedPatch, UniformPlaneIsUniformAndValid)
 {
     const openvdb::Vec3f rgb(0.3f, 0.6f, 0.2f);
     const Scene scene = plane(2, 1, [&](int, int) { return rgb; });
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     const Eigen::Vector3f expected = vopChannels(rgbToLab({rgb.x(), rgb.y(), rgb.z()}));
     for (const openvdb::Coord ijk : {openvdb::Coord(0, 0, 0), openvdb::Coord(-5, 7, 0), openvdb::Coord(3, 2, 2), openvdb::Coord(1, -4, -2)}) {
         const std::vector<float> f = featuresAt(vop, ijk);
@@ -187,7 +212,7 @@ TEST(VoxelOrientedPatch, UniformPlaneIsUniformAndValid)
 TEST(VoxelOrientedPatch, PixelsBeyondThePlaneEdgeAreNaN)
 {
     const Scene scene = plane(2, 1, [](int, int) { return kGreen; });
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     // Uniform colour: no gradient, no rotation; the initial x-axis of normal +z is +x. Voxel
     // x = 27: pixel column c lies at x = 27 + c - 6, beyond the plane (x >= 30) from c = 9 on.
     const std::vector<float> f = featuresAt(vop, openvdb::Coord(27, 0, 0));
@@ -208,7 +233,7 @@ TEST(VoxelOrientedPatch, UnobservedWeightZeroIsNaN)
     auto weight = scene.weight->getAccessor();
     for (int y = -30; y < 30; ++y)
         for (int z = -3; z <= 3; ++z) weight.setValue(openvdb::Coord(-2, y, z), 0.0f); // a seam of empty space
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     const std::vector<float> f = featuresAt(vop, openvdb::Coord(0, 0, 0));
     for (int row = 0; row < 13; ++row)
         for (int col = 0; col < 13; ++col) EXPECT_EQ(std::isnan(f[3 * (row * 13 + col)]), col == 4) << row << "," << col;
@@ -220,7 +245,7 @@ TEST(VoxelOrientedPatch, PatchRotatesWithTheSceneInPlane)
     // (x, y) of A is voxel (-y, x) of B.
     const Scene a = plane(2, 1, [](int x, int y) { return pattern(x, y); });
     const Scene b = plane(2, 1, [](int x, int y) { return pattern(y, -x); });
-    const VoxelOrientedPatch vopA(a, zUp()), vopB(b, zUp());
+    const VoxelOrientedPatch vopA(a, zUp(), kPaper), vopB(b, zUp(), kPaper);
     int compared = 0;
     for (const openvdb::Coord ijk : {openvdb::Coord(1, -2, 0), openvdb::Coord(-2, 4, 0), openvdb::Coord(2, 1, 1), openvdb::Coord(0, 0, -1)}) {
         const std::vector<float> fa = featuresAt(vopA, ijk);
@@ -249,7 +274,7 @@ TEST(VoxelOrientedPatch, PatchRotatesWithTheSceneByThirtyDegrees)
     };
     const Scene a = plane(2, 1, [&](int x, int y) { return continuous(x, y); });
     const Scene b = plane(2, 1, [&](int x, int y) { return continuous(c * x + s * y, -s * x + c * y); }); // A turned by +30
-    const VoxelOrientedPatch vopA(a, zUp()), vopB(b, zUp());
+    const VoxelOrientedPatch vopA(a, zUp(), kPaper), vopB(b, zUp(), kPaper);
     const std::vector<float> fa = featuresAt(vopA, openvdb::Coord(0, 0, 0));
     const std::vector<float> fb = featuresAt(vopB, openvdb::Coord(0, 0, 0));
     EXPECT_GT(correlation(channel(fa, 169, 0), channel(fb, 169, 0), 169), 0.85);
@@ -261,7 +286,7 @@ TEST(VoxelOrientedPatch, FloorAndWallWithTheSamePatternGiveTheSameVop)
     // in-plane coordinates (y, z), content turned by 90 degrees as well).
     const Scene floor = plane(2, 1, [](int x, int y) { return pattern(x, y); });
     const Scene wall = plane(0, 1, [](int y, int z) { return pattern(z, -y); });
-    const VoxelOrientedPatch vopF(floor, zUp()), vopW(wall, zUp());
+    const VoxelOrientedPatch vopF(floor, zUp(), kPaper), vopW(wall, zUp(), kPaper);
     const std::vector<float> ff = featuresAt(vopF, openvdb::Coord(1, -2, 0));
     const std::vector<float> fw = featuresAt(vopW, openvdb::Coord(0, 2, 1)); // (y, z) = R (x, y)
     EXPECT_GT(correlation(ff, fw, vopF.pairable()), 0.95);
@@ -273,7 +298,7 @@ TEST(VoxelOrientedPatch, NormalUpAngleOfFloorWallAndCeiling)
 {
     const auto uniform = [](int, int) { return kGrey; };
     const Scene floor = plane(2, 1, uniform), wall = plane(1, -1, uniform), ceiling = plane(2, -1, uniform);
-    const VoxelOrientedPatch vf(floor, zUp()), vw(wall, zUp()), vc(ceiling, zUp());
+    const VoxelOrientedPatch vf(floor, zUp(), kPaper), vw(wall, zUp(), kPaper), vc(ceiling, zUp(), kPaper);
     EXPECT_NEAR(featuresAt(vf, {0, 0, 0})[vf.pairable()], 0.0, 1e-3);
     EXPECT_NEAR(featuresAt(vw, {0, 0, 0})[vw.pairable()], openvdb::math::pi<double>() / 2, 1e-3);
     EXPECT_NEAR(featuresAt(vc, {0, 0, 0})[vc.pairable()], openvdb::math::pi<double>(), 1e-3);
@@ -302,7 +327,7 @@ TEST(VoxelOrientedPatch, HeightAboveTheEstimatedFloor)
     layer(30, 20, 40, 20, 40);
     const SceneFrame frame = estimateSceneFrame(scene);
     EXPECT_NEAR(frame.floorHeight, 0.1f, 1e-4f);
-    const VoxelOrientedPatch vop(scene, frame);
+    const VoxelOrientedPatch vop(scene, frame, kPaper);
     EXPECT_NEAR(featuresAt(vop, {30, 30, 30})[vop.pairable() + 1], 0.5f, 1e-4f);
     EXPECT_NEAR(featuresAt(vop, {30, 30, 31})[vop.pairable() + 1], 0.52f, 1e-4f);
     EXPECT_NEAR(featuresAt(vop, {70, 10, 5})[vop.pairable() + 1], 0.0f, 1e-4f);
@@ -314,7 +339,7 @@ TEST(VoxelOrientedPatch, DegenerateNormalGivesNaNPatchAndAngle)
     scene.sdf->tree().setValueOn(openvdb::Coord(5, 5, 5), 0.0f); // no active neighbour
     scene.weight->tree().setValueOn(openvdb::Coord(5, 5, 5), 1.0f);
     scene.color->tree().setValueOn(openvdb::Coord(5, 5, 5), kRed);
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     const std::vector<float> f = featuresAt(vop, {5, 5, 5});
     for (int i = 0; i < vop.pairable() + 1; ++i) ASSERT_TRUE(std::isnan(f[i])) << i;
     EXPECT_NEAR(f[vop.pairable() + 1], 0.05f, 1e-6f);
@@ -323,7 +348,7 @@ TEST(VoxelOrientedPatch, DegenerateNormalGivesNaNPatchAndAngle)
 TEST(VoxelOrientedPatch, DeterministicAnyOrderAndThreads)
 {
     const Scene scene = plane(2, 1, [](int x, int y) { return pattern(x, y); });
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     std::vector<openvdb::Coord> voxels = bandVoxels(scene);
     ASSERT_GT(voxels.size(), 20000u);
     std::mt19937 rng(7);
@@ -356,7 +381,7 @@ TEST(VoxelOrientedPatch, DeterministicAnyOrderAndThreads)
 TEST(VoxelOrientedPatch, ComputeLeafAgreesWithCompute)
 {
     const Scene scene = plane(2, 1, [](int x, int y) { return pattern(x, y); });
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     const size_t dim = size_t(vop.dimension());
     size_t leaves = 0;
     std::vector<int> offsets; // reused: computeLeaf must not depend on what they held
@@ -382,7 +407,7 @@ TEST(VoxelOrientedPatch, ComputeLeafAgreesWithCompute)
 TEST(VoxelOrientedPatch, RefreshSeesSceneChanges)
 {
     Scene scene = plane(2, 1, [](int, int) { return kRed; });
-    VoxelOrientedPatch vop(scene, zUp());
+    VoxelOrientedPatch vop(scene, zUp(), kPaper);
     const float before = featuresAt(vop, {0, 0, 0})[0];
     scene.color->tree().setValue(openvdb::Coord(0, 0, 0), kBlue);
     EXPECT_EQ(featuresAt(vop, {0, 0, 0})[3 * 84], before); // a snapshot until refresh()
@@ -399,7 +424,7 @@ TEST(BaselineFeatures, LayoutsShareTheGeometryTail)
     const BoxColourDifference box(scene, zUp());
     const ColourProbe colour(scene, zUp());
     const DepthProbe depth(scene, zUp());
-    const VoxelOrientedPatch vop(scene, zUp());
+    const VoxelOrientedPatch vop(scene, zUp(), kPaper);
     EXPECT_EQ(box.pairable(), 256);
     EXPECT_EQ(colour.pairable(), 3 * 169);
     EXPECT_EQ(depth.pairable(), 169);

@@ -21,7 +21,9 @@ namespace internal {
 namespace {
 
 constexpr char kMagic[8] = {'V', 'D', 'B', 'P', 'F', 'R', 'S', 'T'};
-constexpr uint32_t kVersion = 2;
+constexpr uint32_t kVersion = 3;
+/// Version 2 files (no feature layout) are still read.
+constexpr uint32_t kOldestVersion = 2;
 
 uint64_t fnv1a64(const char* data, size_t n)
 {
@@ -121,6 +123,8 @@ void saveForest(const StreamingForest& forest, const std::filesystem::path& file
     w.put<uint64_t>(forest.mUpdates);
     w.put<uint32_t>(static_cast<uint32_t>(forest.mClassPrior.size()));
     for (float v : forest.mClassPrior) w.put<float>(v);
+    w.put<uint32_t>(static_cast<uint32_t>(forest.mFeatureLayout.size()));
+    w.raw(forest.mFeatureLayout.data(), forest.mFeatureLayout.size());
 
     // Only referenced samples, renumbered in order.
     const std::vector<uint8_t> live = forest.liveSamples();
@@ -179,8 +183,9 @@ StreamingForest loadForest(const std::filesystem::path& file)
     if (bytes.size() < 12 + 8) throw InputError(fmt::format("{}: forest file truncated ({} bytes)", file.string(), bytes.size()));
     uint32_t version = 0;
     std::memcpy(&version, bytes.data() + 8, 4);
-    if (version != kVersion) {
-        throw InputError(fmt::format("{}: unsupported forest file version {} (this build reads {})", file.string(), version, kVersion));
+    if (version < kOldestVersion || version > kVersion) {
+        throw InputError(fmt::format("{}: unsupported forest file version {} (this build reads {} to {})", file.string(), version,
+                                     kOldestVersion, kVersion));
     }
     const size_t end = bytes.size() - 8;
     uint64_t stored = 0;
@@ -221,6 +226,11 @@ StreamingForest loadForest(const std::filesystem::path& file)
     const uint32_t priors = r.get<uint32_t>();
     r.check(priors <= 256, "implausible class prior size");
     for (uint32_t i = 0; i < priors; ++i) f.mClassPrior.push_back(r.get<float>());
+    if (version >= 3) {
+        const uint32_t length = r.get<uint32_t>();
+        r.check(length <= 4096, "implausible feature layout length");
+        f.mFeatureLayout.assign(r.raw(length), length);
+    }
 
     const uint64_t rows = r.get<uint64_t>();
     const size_t D = size_t(s.dimension);

@@ -69,7 +69,6 @@ openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& fea
 
     openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(scene.sdf->tree());
     std::vector<std::unique_ptr<PredictionLeaf>> results(leaves.leafCount());
-    const openvdb::Int32Tree* user = scene.userLabel ? &scene.userLabel->tree() : nullptr;
     tbb::enumerable_thread_specific<LeafScratch> scratchPool;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()), [&](const tbb::blocked_range<size_t>& range) {
         LeafScratch& scratch = scratchPool.local();
@@ -88,13 +87,9 @@ openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& fea
                     if (sum > 0.0f)
                         for (int l = 0; l < classes; ++l) p[l] /= sum;
                 }
-            const auto* userLeaf = user ? user->probeConstLeaf(origin) : nullptr;
             auto leaf = std::make_unique<PredictionLeaf>(origin, int64_t(0));
-            for (size_t k = 0; k < n; ++k) {
-                const int offset = scratch.offsets[k];
-                if (userLeaf && userLeaf->isValueOn(offset) && userLeaf->getValue(offset) > 0) continue;
-                leaf->setValueOn(offset, packTopClasses(&scratch.probabilities[k * size_t(classes)], classes));
-            }
+            for (size_t k = 0; k < n; ++k)
+                leaf->setValueOn(scratch.offsets[k], packTopClasses(&scratch.probabilities[k * size_t(classes)], classes));
             if (!leaf->isEmpty()) results[i] = std::move(leaf);
         }
     });

@@ -15,8 +15,9 @@
 ///
 /// Layout: the predictions are an Int64Grid over the predicted voxels holding the packing of
 /// scene/ClassDistribution.h (the 4 most probable classes, 8-bit probabilities), like Q: 8 bytes
-/// per voxel for any number of classes. Voxels the user labelled are not predicted (their
-/// unaries are eq. 6 clamps).
+/// per voxel for any number of classes. Voxels the user labelled are predicted too (forest_label
+/// is the forest's own view of every band voxel), but blendPredictions leaves their Q alone and
+/// the solver clamps them (eq. 6), so their labels stay the user's.
 
 #include "vdbpaint/label/MeanFieldSolver.h"
 #include "vdbpaint/label/Unary.h"
@@ -35,7 +36,7 @@ struct ForestPredictionStats {
     double voxelsPerSecond() const { return seconds > 0 ? double(voxels) / seconds : 0.0; }
 };
 
-/// P_F at every band voxel (active sdf voxel with |sdf| < truncation) without a user label,
+/// P_F at every band voxel (active sdf voxel with |sdf| < truncation),
 /// leaf-parallel: each leaf's features are computed once (VoxelFeatures::computeLeaf) and the
 /// forest evaluated on them as one batch. With @a classPrior (one weight per class id), P_F(l) is
 /// multiplied by classPrior[l] and renormalised: the forest is trained on class-balanced samples

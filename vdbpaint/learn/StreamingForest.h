@@ -77,6 +77,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace vdbpaint {
@@ -295,6 +296,11 @@ public:
     const std::vector<float>& classPrior() const { return mClassPrior; }
     void setClassPrior(std::vector<float> prior) { mClassPrior = std::move(prior); }
 
+    /// Which features the forest was trained on (e.g. vopLayout() of VoxelOrientedPatch.h), kept
+    /// with the forest so that prediction computes the same ones; empty: not recorded.
+    const std::string& featureLayout() const { return mFeatureLayout; }
+    void setFeatureLayout(std::string layout) { mFeatureLayout = std::move(layout); }
+
     /// What a leaf holds, for tests and diagnostics.
     struct LeafInfo {
         int depth = 0;
@@ -330,6 +336,7 @@ private:
     std::vector<internal::Tree> mTrees;
     std::vector<double> mNLogN;  ///< n log2 n for n = 0..K
     std::vector<float> mClassPrior;
+    std::string mFeatureLayout;
 };
 
 } // namespace vdbpaint

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/learn/TrainingSampler.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <fmt/format.h>
 
@@ -12,6 +13,33 @@
 
 namespace vdbpaint {
 
+openvdb::Int32Grid::ConstPtr trainingLabels(const Scene& scene, const TrainingParams& params)
+{
+    switch (params.source) {
+    case TrainingSource::User:
+        if (!scene.userLabel) throw InputError("the scene has no 'user_label' grid (no strokes) to train on");
+        return scene.userLabel;
+    case TrainingSource::Confident: break;
+    default:
+        if (!scene.label) throw InputError("the scene has no 'label' grid to train on (run label first)");
+        return scene.label;
+    }
+    if (!scene.label || !scene.labelQ) throw InputError("training on confident labels needs the 'label' and 'label_q' grids (run label first)");
+    if (!(params.minConfidence >= 0.0f && params.minConfidence <= 1.0f))
+        throw InputError(fmt::format("the training confidence must be in [0, 1] (got {})", params.minConfidence));
+    openvdb::Int32Grid::Ptr out = scene.label->deepCopy();
+    const openvdb::Int64Grid::ConstAccessor q = scene.labelQ->getConstAccessor();
+    const openvdb::Int32Tree* user = scene.userLabel ? &scene.userLabel->tree() : nullptr;
+    for (auto it = out->beginValueOn(); it; ++it) {
+        if (user && user->getValue(it.getCoord()) > 0) continue;
+        int64_t packed = 0;
+        const bool sure = q.probeValue(it.getCoord(), packed) && ClassDistribution::unpack(packed).top() == *it &&
+                          ClassDistribution::unpack(packed).probability(0) >= params.minConfidence;
+        if (!sure) it.setValueOff();
+    }
+    return out;
+}
+
 StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::vector<SceneFrame>& frames,
                             const TrainingParams& params, TrainingReport* report, const std::function<void(int, int)>& progress)
 {
@@ -21,12 +49,12 @@ StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::
     std::vector<TrainingSampler> samplers;
     int classes = 0;
     for (size_t s = 0; s < scenes.size(); ++s) {
-        if (!scenes[s]->label) throw InputError(fmt::format("scene {} has no 'label' grid to train on (run label first)", s + 1));
+        const openvdb::Int32Grid::ConstPtr labels = trainingLabels(*scenes[s], params);
         features.push_back(std::make_unique<VoxelOrientedPatch>(*scenes[s], frames[s], params.features));
         TrainingSamplerParams sp;
         sp.perClass = params.perClass;
         sp.seed = params.forest.seed + 7919 * s;
-        samplers.emplace_back(*scenes[s]->label, sp);
+        samplers.emplace_back(*labels, sp);
         classes = std::max(classes, samplers.back().classCount());
     }
     if (classes == 0) throw InputError("the label grids hold no labelled voxel to train on");
@@ -71,6 +99,7 @@ StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::
         if (next.valid()) batch = next.get();
     }
     forest.setClassPrior(r.classPrior);
+    forest.setFeatureLayout(vopLayout(params.features));
     if (report) *report = r;
     return forest;
 }

@@ -25,9 +25,18 @@
 
 namespace vdbpaint {
 
+/// Which voxels the forest learns from.
+enum class TrainingSource {
+    Labels,    ///< every labelled voxel of the `label` grid (strokes and propagation)
+    User,      ///< the user's strokes only (`user_label`)
+    Confident  ///< the strokes and the propagated voxels whose Q gives their label >= minConfidence
+};
+
 struct TrainingParams {
     ForestParams forest;
     VopParams features;
+    TrainingSource source = TrainingSource::Labels;
+    float minConfidence = 0.9f; ///< for TrainingSource::Confident, 0..1
     int perClass = 1000; ///< voxels per class per scene per epoch (the paper: 1000)
     int epochs = 100;    ///< forest updates, >= 1
 };
@@ -47,7 +56,11 @@ struct TrainingReport {
     }
 };
 
-/// Trains a forest on @a scenes (each needs a `label` grid) with their frames (same order).
+/// The labels @a scene contributes under @a params.source (a new grid; the scene's own for Labels).
+/// @throw InputError when the grids that source needs are missing.
+openvdb::Int32Grid::ConstPtr trainingLabels(const Scene& scene, const TrainingParams& params);
+
+/// Trains a forest on @a scenes (each needs the grids of params.source) with their frames (same order).
 /// @a progress(epoch, epochs) is called after each epoch is queued.
 /// @throw InputError when a scene has no labels or the sizes of @a scenes and @a frames differ.
 StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::vector<SceneFrame>& frames,

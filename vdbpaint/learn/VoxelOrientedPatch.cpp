@@ -12,7 +12,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <sstream>
 
 // The loop-heavy functions are compiled twice, for AVX2 and for the baseline x86-64 (SSE2),
 // and picked at load time (GCC function multi-versioning). Without FMA in either: both give the
@@ -113,6 +115,42 @@ Eigen::Vector3f vopChannels(const Eigen::Vector3f& lab, const LabRatioGuard& gua
     const float d = std::abs(s) >= guard.labEpsilon ? s : (s >= 0.0f ? guard.labEpsilon : -guard.labEpsilon);
     const float k = guard.ratioClamp;
     return {lab[0], std::clamp(lab[1] / d, -k, k), std::clamp(lab[2] / d, -k, k)};
+}
+
+VopParams paperVopParams()
+{
+    VopParams params;
+    params.patchSize = 13;
+    params.pixelSize = 0.01;
+    params.geometricContext = false;
+    return params;
+}
+
+std::string vopLayout(const VopParams& params)
+{
+    return fmt::format("vop patch={} pixel={} context={}", params.patchSize, params.pixelSize, params.geometricContext ? 1 : 0);
+}
+
+VopParams vopParamsFromLayout(const std::string& layout)
+{
+    if (layout.empty()) return paperVopParams();
+    VopParams params;
+    std::istringstream in(layout);
+    std::string kind, patch, pixel, context, extra;
+    in >> kind >> patch >> pixel >> context;
+    const auto value = [&](const std::string& field, const char* key) {
+        if (field.rfind(key, 0) != 0) throw InputError(fmt::format("unknown feature layout '{}' (this build knows vop layouts)", layout));
+        return field.substr(std::strlen(key));
+    };
+    if (kind != "vop" || (in >> extra)) throw InputError(fmt::format("unknown feature layout '{}' (this build knows vop layouts)", layout));
+    try {
+        params.patchSize = std::stoi(value(patch, "patch="));
+        params.pixelSize = std::stod(value(pixel, "pixel="));
+        params.geometricContext = value(context, "context=") == "1";
+    } catch (const std::logic_error&) {
+        throw InputError(fmt::format("unreadable feature layout '{}'", layout));
+    }
+    return params;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -367,6 +405,7 @@ const VopParams& checked(const VopParams& p)
 VoxelOrientedPatch::VoxelOrientedPatch(const Scene& scene, const SceneFrame& frame, VopParams params)
     : VoxelFeatures(scene, frame, vopReach(checked(params), scene.voxelSize()), ChannelKind::VopLab, params.guard), mParams(params)
 {
+    if (params.geometricContext) mContext = std::make_unique<GeometricContext>(scene, frame);
     const int r = params.patchSize, pixels = r * r;
     const float h = 0.5f * float(r - 1);
     const float step = static_cast<float>(params.pixelSize / scene.voxelSize());
@@ -560,9 +599,17 @@ void VoxelOrientedPatch::leafFeatures(const LeafNeighbourhood& nb, const int* of
     VopScratch s(std::max(pixels, mOrientation.side * mOrientation.side), mOrientation.padWidth * mOrientation.padWidth);
     int* const cell = s.cell.data();
     int* const off = s.off.data();
+    const float* shape = mContext ? mContext->leafShape(nb.origin) : nullptr;
+    const int shapes = mContext ? mContext->dimension() - GeometricContext::kRoomValues : 0;
     for (size_t j = 0; j < count; ++j) {
         const int n = offsets[j];
         float* row = rows[j];
+        if (mContext) {
+            float* context = row + vopSize + 2;
+            if (shape) std::copy(shape, shape + shapes, context);
+            else std::fill(context, context + shapes, kNaN);
+            mContext->roomValues(nb.origin + FeatureLeaf::offsetToLocalCoord(openvdb::Index(n)), context + shapes);
+        }
         Eigen::Vector3f normal;
         if (!geometry(nb, n, normal, row + vopSize)) {
             std::fill(row, row + vopSize, kNaN);
@@ -583,7 +630,8 @@ VDBPAINT_SIMD_CLONES void VoxelOrientedPatch::samplePatch(const LeafNeighbourhoo
 {
     const int pixels = mParams.patchSize * mParams.patchSize;
     const openvdb::Vec3f* const* table = nb.channels.data();
-    if (pixels == 169) locateFixed<169>(nb, centre, x, y, mU.data(), mV.data(), pixels, cell, off);
+    if (pixels == 49) locateFixed<49>(nb, centre, x, y, mU.data(), mV.data(), pixels, cell, off);
+    else if (pixels == 169) locateFixed<169>(nb, centre, x, y, mU.data(), mV.data(), pixels, cell, off);
     else locateFixed<0>(nb, centre, x, y, mU.data(), mV.data(), pixels, cell, off);
     for (int p = 0; p < pixels; ++p) {
         const openvdb::Vec3f& c = table[cell[p]][off[p]];

@@ -66,6 +66,7 @@
 /// The object is a snapshot of the scene: after the scene's grids change call refresh() (not
 /// concurrently with compute()). compute() and computeLeaf() are const and may run concurrently.
 
+#include "vdbpaint/learn/GeometricContext.h"
 #include "vdbpaint/learn/SceneFrame.h"
 #include "vdbpaint/scene/Scene.h"
 
@@ -73,6 +74,7 @@
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -90,16 +92,30 @@ struct LabRatioGuard {
 /// The VOP channels (L, a', b') of a Lab colour.
 Eigen::Vector3f vopChannels(const Eigen::Vector3f& lab, const LabRatioGuard& guard = {});
 
+/// Defaults: a patch of the paper's extent (12 cm) sampled at 2 cm, the voxel size of the scans
+/// it was measured on (finer pixels only repeat voxels: same accuracy, 4x the memory and time;
+/// docs/learning.md), with the geometric context. paperVopParams(): the paper's 13 x 13 of 1 cm.
 struct VopParams {
-    int patchSize = 13;            ///< r: pixels along a side, odd, 3..31
-    double pixelSize = 0.01;       ///< metres per pixel (> 0); the patch spans (r-1) * pixelSize
+    int patchSize = 7;             ///< r: pixels along a side, odd, 3..31
+    double pixelSize = 0.02;       ///< metres per pixel (> 0); the patch spans (r-1) * pixelSize
     double orientationSigma = 6.0; ///< patch pixels (> 0): Gaussian weight of the orientation histogram
     /// metres between the samples the orientation is measured on (same extent as the patch);
     /// 0: max(pixelSize, voxel size) (finer nearest-voxel samples only repeat voxels)
     double orientationPixelSize = 0.0;
     bool refineOrientation = true; ///< parabolic refinement of the peak bin (else the bin centre)
     LabRatioGuard guard;
+    /// Append the GeometricContext values (local shape, ceiling, footprint) after the height.
+    bool geometricContext = true;
 };
+
+/// The paper's patch: 13 x 13 pixels of 1 cm, no geometric context.
+VopParams paperVopParams();
+
+/// The text a forest keeps of the features it was trained on: "vop patch=R pixel=M context=0|1".
+std::string vopLayout(const VopParams& params);
+/// The parameters of a vopLayout() text; an empty text is a forest from before layouts were kept
+/// (paperVopParams()). @throw InputError for any other text.
+VopParams vopParamsFromLayout(const std::string& layout);
 
 namespace internal {
 
@@ -235,7 +251,7 @@ public:
     /// @throw InputError for parameters out of range (see VopParams) or a bad scene transform.
     VoxelOrientedPatch(const Scene& scene, const SceneFrame& frame, VopParams params = {});
 
-    int dimension() const override { return pairable() + 2; }
+    int dimension() const override { return pairable() + 2 + (mContext ? mContext->dimension() : 0); }
     int pairable() const override { return mParams.patchSize * mParams.patchSize * 3; }
     std::string name() const override { return "vop"; }
     const VopParams& params() const { return mParams; }
@@ -265,6 +281,7 @@ private:
     };
 
     VopParams mParams;
+    std::unique_ptr<GeometricContext> mContext; ///< when params.geometricContext
     std::vector<float> mU, mV; ///< per pixel of the patch: offsets along x and y, index units
     OrientationGrid mOrientation;
 };
