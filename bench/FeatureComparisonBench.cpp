@@ -11,7 +11,7 @@
 // depth_probe; the default parameters of VopParams / BoxPairParams / ProbeParams, and
 // paperVopParams() for vop_paper: the paper's 13 x 13 pixels of 1 cm without the geometric context):
 // - Training: StreamingForest with default ForestParams (8 trees, seed 1) and the feature's schema
-//   {dimension(), pairable()}. Each epoch draws 1000 voxels per class (TrainingSampler
+//   schema() (dimension, pairable, grouped). Each epoch draws 1000 voxels per class (TrainingSampler
 //   on scene0000_00's gt_label, seed 1: min(1000, class size) of every class present), computes
 //   their features and calls forest.update() once with them. 60 epochs (about 18 000 samples of
 //   23 classes each, 1.09 M in all); the four benchmarks take about 70 s on 2 shared cores. The
@@ -140,7 +140,7 @@ void BM_FeatureComparison(benchmark::State& state, FeatureKind kind)
     for (auto _ : state) {
         const std::unique_ptr<VoxelFeatures> trainFeatures = makeFeatures(kind, *data.train, data.trainFrame);
         const std::unique_ptr<VoxelFeatures> testFeatures = makeFeatures(kind, *data.test, data.testFrame);
-        const FeatureSchema schema{trainFeatures->dimension(), trainFeatures->pairable()};
+        const FeatureSchema schema = trainFeatures->schema();
 
         // Training: class-balanced draws from the ground truth of scene0000_00, one update each.
         TrainingSampler sampler(*data.train->gtLabel, TrainingSamplerParams{kPerClass, 1});

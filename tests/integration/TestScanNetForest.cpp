@@ -1,6 +1,8 @@
-// The learning issue's figure: paint scene0000_00 with the simulated user, propagate, train the
-// forest on the result, then label scene0000_01 (imported from its points and colours; its
-// ground truth is used only to score) with the forest and mean-field (docs/performance.md, Learning).
+// The forest issue's figures that fit the CI time: paint a scan with the simulated user
+// (a dab per 200 ground-truth voxels, 5 cm, seed 1), propagate, train the forest on the result,
+// then label the same scan and another capture of the room (imported from its points and colours;
+// ground truth only scores) with the forest and mean-field (docs/learning.md, "What moved the
+// figures").
 #include "../TestData.h"
 
 #include "vdbpaint/eval/LabelEvaluation.h"
@@ -18,56 +20,99 @@ using namespace vdbpaint::test;
 
 namespace {
 
-Scene importScanNet(const char* name)
+Scene importScanNet(const char* set, const char* name)
 {
-    Scene scene = importScan(readPly(sharedData() / "scannet-scene0000" / name), ImportParams{});
-    scene.classes = ClassTable::read(sharedData() / "scannet-scene0000" / "nyu40-classes.txt");
+    Scene scene = importScan(readPly(sharedData() / set / name), ImportParams{});
+    scene.classes = ClassTable::read(sharedData() / set / "nyu40-classes.txt");
     return scene;
+}
+
+/// Paints @a scene with a dab per @a pointsPerDab ground-truth voxels and propagates (label).
+void paintAndPropagate(Scene& scene, int pointsPerDab)
+{
+    SimulatedUserParams user;
+    user.pointsPerDab = pointsPerDab;
+    user.radius = 0.05;
+    user.seed = 1;
+    MeanFieldSolver solver(scene, MeanFieldParams{});
+    for (const Stroke& s : simulateDabs(scene, user)) applyStroke(scene, solver, s);
+    solveToConvergence(solver, 300);
+    solver.writeLabels();
+}
+
+StreamingForest trainOn(const Scene& painted)
+{
+    TrainingReport report;
+    const StreamingForest forest = trainForest({&painted}, {estimateSceneFrame(painted)}, TrainingParams{}, &report);
+    std::printf("trained on %zu samples of %d classes: %zu nodes, depth %d, %.2f ms per 5000 samples per tree\n", report.samples,
+                report.classes, forest.nodeCount(), forest.depth(), report.msPer5000PerTree(forest.params().trees));
+    return forest;
+}
+
+struct PredictionScores {
+    LabelScores forest, final;
+};
+
+/// predict's path: forest_label, then eq. (14)'s blend and mean-field with the forest's unaries.
+PredictionScores predictAndScore(Scene& scene, const StreamingForest& forest, const openvdb::Int32Grid& truth)
+{
+    const VoxelOrientedPatch vop(scene, estimateSceneFrame(scene), vopParamsFromLayout(forest.featureLayout()));
+    const auto predictions = predictBand(scene, vop, forest, nullptr, temperedPrior(forest.classPrior(), kPriorPower));
+    PredictionScores scores;
+    scores.forest = evaluateLabels(*predictionLabels(*predictions, scene), truth);
+    MeanFieldSolver solver(scene, predictionSmoothingParams());
+    blendPredictions(scene, *predictions, 0.5f);
+    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(scene.classes.size()), kPredictionUnaryWeight));
+    solveToConvergence(solver, 200);
+    solver.writeLabels();
+    scores.final = evaluateLabels(*scene.label, truth);
+    return scores;
+}
+
+/// Another capture: its ground truth is moved out of the scene before anything sees it.
+PredictionScores predictCapture(const char* set, const char* name, const StreamingForest& forest)
+{
+    Scene test = importScanNet(set, name);
+    const openvdb::Int32Grid::Ptr truth = test.gtLabel;
+    test.gtLabel.reset();
+    test.gtInstance.reset();
+    return predictAndScore(test, forest, *truth);
 }
 
 } // namespace
 
+TEST(ScanNetForest, SameRoomAndItsRescan)
+{
+    VDBPAINT_REQUIRE_DATA("scannet-rooms/scene0003_01.labels.ply");
+    Scene painted = importScanNet("scannet-rooms", "scene0003_00.labels.ply");
+    paintAndPropagate(painted, 200);
+    const double propagation = evaluateLabels(*painted.label, *painted.gtLabel).overallAccuracy;
+    const StreamingForest forest = trainOn(painted);
+    const openvdb::Int32Grid::Ptr truth = painted.gtLabel;
+    const PredictionScores same = predictAndScore(painted, forest, *truth);
+    const PredictionScores rescan = predictCapture("scannet-rooms", "scene0003_01.labels.ply", forest);
+    std::printf("scene0003_00: propagation %.3f, forest %.3f, final %.3f; scene0003_01: forest %.3f, final %.3f\n", propagation,
+                same.forest.overallAccuracy, same.final.overallAccuracy, rescan.forest.overallAccuracy, rescan.final.overallAccuracy);
+    // The issue: forest_label >= 0.85 on the painted scan, the final labels no worse than the
+    // propagation, and >= 0.70 on the rescan. Measured (seed 1) 0.923, 0.926 against 0.925, and
+    // 0.833 (docs/learning.md). Deterministic for the seed and thread count.
+    EXPECT_GE(same.forest.overallAccuracy, 0.85);
+    EXPECT_GE(same.final.overallAccuracy, propagation - 0.005);
+    EXPECT_GE(rescan.final.overallAccuracy, 0.70);
+}
+
 TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
 {
     VDBPAINT_REQUIRE_DATA("scannet-scene0000/scene0000_01.labels.ply");
-    Scene painted = importScanNet("scene0000_00.labels.ply");
-    {
-        SimulatedUserParams user;
-        user.pointsPerDab = 100;
-        user.radius = 0.05;
-        user.seed = 1;
-        MeanFieldSolver solver(painted, MeanFieldParams{});
-        for (const Stroke& s : simulateDabs(painted, user)) applyStroke(painted, solver, s);
-        solveToConvergence(solver, 300);
-        solver.writeLabels();
-    }
-    const TrainingParams training;
-    TrainingReport report;
-    const StreamingForest forest = trainForest({&painted}, {estimateSceneFrame(painted)}, training, &report);
-    std::printf("trained on %zu samples of %d classes: %zu nodes, depth %d, %.2f ms per 5000 samples per tree\n", report.samples,
-                report.classes, forest.nodeCount(), forest.depth(), report.msPer5000PerTree(forest.params().trees));
-
-    Scene test = importScanNet("scene0000_01.labels.ply");
-    const openvdb::Int32Grid::Ptr truth = test.gtLabel;
-    test.gtLabel.reset(); // nothing downstream may see it
-    test.gtInstance.reset();
-    const VoxelOrientedPatch vop(test, estimateSceneFrame(test));
-    // The forest learnt from class-balanced samples; the prior of its training labels turns its
-    // P(x | l) back into P(l | x) (without: 0.416 here; the full prior: 0.522).
-    const auto predictions = predictBand(test, vop, forest, nullptr, temperedPrior(forest.classPrior(), kPriorPower));
-    const LabelScores forestOnly = evaluateLabels(*predictionLabels(*predictions, test), *truth);
-    MeanFieldSolver solver(test, predictionSmoothingParams());
-    blendPredictions(test, *predictions, 0.5f);
-    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(test.classes.size()), kPredictionUnaryWeight));
-    solveToConvergence(solver, 200);
-    solver.writeLabels();
-    const LabelScores smoothed = evaluateLabels(*test.label, *truth);
-    std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", forestOnly.overallAccuracy,
-                smoothed.overallAccuracy, forestOnly.classAverageAccuracy, smoothed.classAverageAccuracy);
-    // The issue asks for >= 0.60 after mean-field, and more than the forest alone; measured
-    // 0.514 (forest) and 0.626 (after mean-field), docs/performance.md (Learning). Deterministic for the seed
-    // and thread count.
-    EXPECT_GE(forestOnly.overallAccuracy, 0.50);
-    EXPECT_GE(smoothed.overallAccuracy, 0.60);
-    EXPECT_GT(smoothed.overallAccuracy, forestOnly.overallAccuracy);
+    Scene painted = importScanNet("scannet-scene0000", "scene0000_00.labels.ply");
+    paintAndPropagate(painted, 100);
+    const StreamingForest forest = trainOn(painted);
+    const PredictionScores scores = predictCapture("scannet-scene0000", "scene0000_01.labels.ply", forest);
+    std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", scores.forest.overallAccuracy,
+                scores.final.overallAccuracy, scores.forest.classAverageAccuracy, scores.final.classAverageAccuracy);
+    // Measured 0.587 (forest) and 0.649 (after mean-field), docs/learning.md.
+    // Deterministic for the seed and thread count.
+    EXPECT_GE(scores.forest.overallAccuracy, 0.50);
+    EXPECT_GE(scores.final.overallAccuracy, 0.60);
+    EXPECT_GT(scores.final.overallAccuracy, scores.forest.overallAccuracy);
 }

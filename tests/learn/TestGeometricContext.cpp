@@ -18,10 +18,17 @@ namespace {
 const Eigen::Vector3d kRoomSize(3.0, 2.4, 2.5);
 const Block kTable{{1.2, 0.9, 0.0}, {1.8, 1.5, 0.7}};
 
+GeometricContextParams threeScales()
+{
+    GeometricContextParams p;
+    p.blockLeaves = {1, 3, 5};
+    return p;
+}
+
 struct ContextRoom {
     Scene scene = room(kRoomSize, {kTable}, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), true);
     SceneFrame frame = estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1));
-    GeometricContext context{scene, frame};
+    GeometricContext context{scene, frame, threeScales()};
 
     std::vector<float> at(double x, double y, double z) const
     {

@@ -161,7 +161,9 @@ TEST(VoxelOrientedPatch, LayoutAndParameterChecks)
     const Scene scene = plane(2, 1, [](int, int) { return kGrey; });
     const VoxelOrientedPatch vop(scene, zUp());
     EXPECT_EQ(vop.pairable(), 7 * 7 * 3);
-    EXPECT_EQ(vop.dimension(), 7 * 7 * 3 + 2 + 3 * GeometricContext::kShapeValues + GeometricContext::kRoomValues);
+    EXPECT_EQ(vop.dimension(), 7 * 7 * 3 + 2 + GeometricContext::kShapeValues + GeometricContext::kRoomValues);
+    EXPECT_EQ(vop.grouped(), GeometricContext::kShapeValues + GeometricContext::kRoomValues);
+    EXPECT_EQ(VoxelOrientedPatch(scene, zUp(), kPaper).grouped(), 0);
     const VoxelOrientedPatch paper(scene, zUp(), kPaper);
     EXPECT_EQ(paper.pairable(), 13 * 13 * 3);
     EXPECT_EQ(paper.dimension(), 13 * 13 * 3 + 2);

@@ -125,6 +125,7 @@ void saveForest(const StreamingForest& forest, const std::filesystem::path& file
     for (float v : forest.mClassPrior) w.put<float>(v);
     w.put<uint32_t>(static_cast<uint32_t>(forest.mFeatureLayout.size()));
     w.raw(forest.mFeatureLayout.data(), forest.mFeatureLayout.size());
+    w.put<int32_t>(s.grouped);
 
     // Only referenced samples, renumbered in order.
     const std::vector<uint8_t> live = forest.liveSamples();
@@ -230,6 +231,9 @@ StreamingForest loadForest(const std::filesystem::path& file)
         const uint32_t length = r.get<uint32_t>();
         r.check(length <= 4096, "implausible feature layout length");
         f.mFeatureLayout.assign(r.raw(length), length);
+        const int32_t grouped = r.get<int32_t>();
+        r.check(grouped >= 0 && grouped <= s.dimension - s.pairable, "grouped feature count outside [0, dimension - pairable]");
+        f.mSchema.grouped = grouped;
     }
 
     const uint64_t rows = r.get<uint64_t>();

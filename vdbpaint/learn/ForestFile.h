@@ -10,7 +10,8 @@
 ///   minSamplesToSplit; f64 minGain; i32 maxSplitsPerUpdate, maxEvaluationsPerUpdate;
 ///   f64 reevaluateFraction, leafPrior; u64 seed
 /// - i32 classCount, u64 samplesSeen, u64 updates, u32 n + n f32 class prior (version 2)
-/// - u32 n + n bytes: the feature layout text (StreamingForest::featureLayout, version 3)
+/// - u32 n + n bytes: the feature layout text (StreamingForest::featureLayout), i32 schema.grouped
+///   (version 3)
 /// - sample store: u64 rows, then rows x dimension f32, then rows u8 labels (only the samples some
 ///   reservoir refers to, renumbered in order)
 /// - per tree: u32 length + the std::mt19937_64 state as text (so training continues exactly as it

@@ -1,7 +1,7 @@
 #pragma once
 /// @file GeometricContext.h
 /// @brief Where a voxel sits in its room, for the forest: the local shape of the surface around
-/// it at three scales and its distance to the room's outline.
+/// it and its distance to the room's outline.
 ///
 /// @code
 /// const GeometricContext context(scene, estimateSceneFrame(scene));
@@ -10,8 +10,8 @@
 /// @endcode
 ///
 /// Values (all in the scene frame: heights along up above the floor, metres):
-///   for each block scale s (GeometricContextParams::blockLeaves, default 1, 3, 5 leaves of 8^3
-///   voxels per side: 16, 48 and 80 cm at 2 cm voxels), from the surface voxels (active sdf,
+///   for each block scale s (GeometricContextParams::blockLeaves: leaves of 8^3 voxels per side,
+///   default 1, i.e. 16 cm at 2 cm voxels), from the surface voxels (active sdf,
 ///   |sdf| < voxel / 2, a non-degenerate bandSdfGradient) of the s^3 leaves centred on the voxel's
 ///   leaf, with covariance eigenvalues l1 >= l2 >= l3 of their positions:
 ///     [6s + 0] linearity (l1 - l2) / l1      [6s + 1] planarity (l2 - l3) / l1
@@ -43,7 +43,10 @@ struct ContextSurface;
 }
 
 struct GeometricContextParams {
-    std::vector<int> blockLeaves{1, 3, 5}; ///< odd leaf counts per side of the shape blocks, 1..9
+    /// Odd leaf counts per side of the shape blocks, 1..9. One leaf (16 cm at 2 cm voxels) by
+    /// default: blocks of 3 and 5 leaves raised the forest on ScanNet rooms but cost the synthetic
+    /// room's second rendering 0.04 (docs/learning.md).
+    std::vector<int> blockLeaves{1};
     double footprintCell = 0.05;           ///< metres per footprint cell, > 0
     double closingRadius = 0.15;           ///< metres: gaps in the outline narrower than this are closed
 };

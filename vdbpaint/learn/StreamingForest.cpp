@@ -47,9 +47,10 @@ uint64_t childReservoir(const uint32_t* part, uint32_t partSize, uint64_t parent
 
 SplitFunction drawSplitFeature(const FeatureSchema& schema, Rng& rng)
 {
-    const int single = schema.dimension - schema.pairable;
+    const int single = schema.dimension - schema.pairable - schema.grouped;
     const int block = schema.pairable > 0 ? 1 : 0;
-    const int family = std::uniform_int_distribution<int>(0, block + single - 1)(rng);
+    const int group = schema.grouped > 0 ? 1 : 0;
+    const int family = std::uniform_int_distribution<int>(0, block + single + group - 1)(rng);
     SplitFunction f;
     if (family < block) {
         const int kinds = schema.pairable >= 2 ? 3 : 1;
@@ -59,8 +60,10 @@ SplitFunction drawSplitFeature(const FeatureSchema& schema, Rng& rng)
             f.b = std::uniform_int_distribution<int32_t>(0, schema.pairable - 2)(rng);
             if (f.b >= f.a) ++f.b;
         }
-    } else {
+    } else if (family < block + single) {
         f.a = schema.pairable + (family - block);
+    } else {
+        f.a = schema.dimension - schema.grouped + std::uniform_int_distribution<int32_t>(0, schema.grouped - 1)(rng);
     }
     return f;
 }
@@ -225,6 +228,8 @@ StreamingForest::StreamingForest(FeatureSchema schema, ForestParams params)
     };
     require(schema.dimension >= 1, "FeatureSchema::dimension must be >= 1");
     require(schema.pairable >= 0 && schema.pairable <= schema.dimension, "FeatureSchema::pairable must be in [0, dimension]");
+    require(schema.grouped >= 0 && schema.grouped <= schema.dimension - schema.pairable,
+            "FeatureSchema::grouped must be in [0, dimension - pairable]");
     require(params.trees >= 1, "ForestParams::trees must be >= 1");
     require(params.maxDepth >= 0, "ForestParams::maxDepth must be >= 0");
     require(params.reservoirSize >= 1, "ForestParams::reservoirSize must be >= 1");

@@ -87,6 +87,10 @@ namespace vdbpaint {
 struct FeatureSchema {
     int dimension = 0;  ///< floats per feature vector, >= 1
     int pairable = 0;   ///< 0 <= pairable <= dimension
+    /// The last @c grouped values form one family of single thresholds (the geometric context),
+    /// so that many such values do not crowd the others out of the candidates; 0 <= grouped <=
+    /// dimension - pairable.
+    int grouped = 0;
 };
 
 /// A split function of eq. (18): the sample goes right when f(x) > threshold, with f = x[a]
@@ -96,10 +100,11 @@ struct FeatureSchema {
 /// false, so such a sample always goes LEFT, in training and prediction alike. A threshold of
 /// -infinity therefore sends exactly the valid (non-NaN, non -inf) values right.
 ///
-/// Families: a candidate picks one of (pairable > 0 ? 1 : 0) + (dimension - pairable) families
-/// with equal probability: the pairable block (kind uniform over Single, Sum, Difference when
-/// pairable >= 2, else Single; a and b uniform and distinct in [0, pairable)), or one of the
-/// non-pairable values singly (paper section 6.3: VOP, surface orientation, world height).
+/// Families: a candidate picks one of (pairable > 0 ? 1 : 0) + (dimension - pairable - grouped)
+/// + (grouped > 0 ? 1 : 0) families with equal probability: the pairable block (kind uniform over
+/// Single, Sum, Difference when pairable >= 2, else Single; a and b uniform and distinct in
+/// [0, pairable)), one of the other values singly (paper section 6.3: VOP, surface orientation,
+/// world height), or the grouped block (one of its values, uniformly, singly).
 struct SplitFunction {
     enum Kind : uint8_t { Single = 0, Sum = 1, Difference = 2 };
     Kind kind = Single;

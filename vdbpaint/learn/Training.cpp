@@ -63,7 +63,7 @@ StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::
         const std::vector<size_t> sizes = sampler.classSizes();
         for (size_t id = 0; id < sizes.size(); ++id) voxelsPerClass[id] += double(sizes[id]);
     }
-    const FeatureSchema schema{features.front()->dimension(), features.front()->pairable()};
+    const FeatureSchema schema = features.front()->schema();
 
     StreamingForest forest(schema, params.forest);
     TrainingReport r;

@@ -68,6 +68,7 @@
 
 #include "vdbpaint/learn/GeometricContext.h"
 #include "vdbpaint/learn/SceneFrame.h"
+#include "vdbpaint/learn/StreamingForest.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <openvdb/openvdb.h>
@@ -193,6 +194,10 @@ public:
     virtual int dimension() const = 0;
     /// The first pairable() values may be combined in pairs by the forest (same kind of value).
     virtual int pairable() const = 0;
+    /// The last grouped() values form one family of split candidates (FeatureSchema::grouped).
+    virtual int grouped() const { return 0; }
+    /// The forest schema of these features.
+    FeatureSchema schema() const { return {dimension(), pairable(), grouped()}; }
     /// A short name ("vop", "box_pairs", ...).
     virtual std::string name() const = 0;
 
@@ -253,6 +258,7 @@ public:
 
     int dimension() const override { return pairable() + 2 + (mContext ? mContext->dimension() : 0); }
     int pairable() const override { return mParams.patchSize * mParams.patchSize * 3; }
+    int grouped() const override { return mContext ? mContext->dimension() : 0; }
     std::string name() const override { return "vop"; }
     const VopParams& params() const { return mParams; }
 

@@ -163,7 +163,7 @@ void PaintSession::startTraining()
     mSampler = std::move(sampler);
     if (!mTrainer) {
         const VoxelOrientedPatch& f = features();
-        mTrainer = std::make_unique<BackgroundTrainer>(StreamingForest(FeatureSchema{f.dimension(), f.pairable()}, mParams.forest),
+        mTrainer = std::make_unique<BackgroundTrainer>(StreamingForest(f.schema(), mParams.forest),
                                                        mParams.trainerThreads);
     }
 }
