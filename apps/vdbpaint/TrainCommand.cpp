@@ -33,7 +33,7 @@ void addTrainCommand(CLI::App& app)
     };
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand(
-        "train", "Train a streaming random forest on the labels of labelled volumes (VOP, normal-angle and height features)");
+        "train", "Train a streaming random forest on the labels of one or more labelled volumes (VOP, normal angle, height and geometric context features)");
     cmd->add_option("SCENES", args->inputs, "Labelled volumes (from label or predict); their 'label' grids are sampled")->required();
     cmd->add_option("-o,--output", args->output, "Forest file to write")->required();
     cmd->add_option("--trees", args->params.forest.trees, "Number of trees")->check(CLI::Range(1, 256))->capture_default_str();
