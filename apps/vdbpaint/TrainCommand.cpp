@@ -69,6 +69,11 @@ void addTrainCommand(CLI::App& app)
     cmd->add_option("--min-confidence", args->params.minConfidence, "With --train-on confident: the least Q of a propagated voxel, 0..1")
         ->check(CLI::Range(0.0f, 1.0f))
         ->capture_default_str();
+    cmd->add_option("--context-blocks", args->params.features.contextBlocks,
+                    "Geometric context: sizes of the shape blocks around a voxel, in 8^3-voxel leaves, odd, comma-separated (1,3,5 "
+                    "also looks 48 and 80 cm around: better on ScanNet rooms, worse on the synthetic room; docs/learning.md)")
+        ->delimiter(',')
+        ->capture_default_str();
     cmd->callback([args] {
         // A leaf must be evaluated to be split.
         args->params.forest.maxEvaluationsPerUpdate = std::max(args->params.forest.maxEvaluationsPerUpdate, args->params.forest.maxSplitsPerUpdate);

@@ -188,6 +188,11 @@ TEST(VoxelOrientedPatch, LayoutTextRoundTrips)
     EXPECT_EQ(back.patchSize, 7);
     EXPECT_DOUBLE_EQ(back.pixelSize, 0.02);
     EXPECT_FALSE(back.geometricContext);
+    VopParams wide;
+    wide.contextBlocks = {1, 3, 5};
+    EXPECT_EQ(vopLayout(wide), "vop patch=7 pixel=0.02 context=1,3,5");
+    EXPECT_EQ(vopParamsFromLayout(vopLayout(wide)).contextBlocks, (std::vector<int>{1, 3, 5}));
+    EXPECT_TRUE(vopParamsFromLayout("vop patch=7 pixel=0.02 context=1").geometricContext);
     const VopParams legacy = vopParamsFromLayout("");
     EXPECT_EQ(legacy.patchSize, 13);
     EXPECT_FALSE(legacy.geometricContext);

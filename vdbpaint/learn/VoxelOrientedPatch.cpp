@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <opencv2/imgproc.hpp>
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
@@ -128,7 +129,8 @@ VopParams paperVopParams()
 
 std::string vopLayout(const VopParams& params)
 {
-    return fmt::format("vop patch={} pixel={} context={}", params.patchSize, params.pixelSize, params.geometricContext ? 1 : 0);
+    return fmt::format("vop patch={} pixel={} context={}", params.patchSize, params.pixelSize,
+                       params.geometricContext ? fmt::format("{}", fmt::join(params.contextBlocks, ",")) : "0");
 }
 
 VopParams vopParamsFromLayout(const std::string& layout)
@@ -146,7 +148,11 @@ VopParams vopParamsFromLayout(const std::string& layout)
     try {
         params.patchSize = std::stoi(value(patch, "patch="));
         params.pixelSize = std::stod(value(pixel, "pixel="));
-        params.geometricContext = value(context, "context=") == "1";
+        const std::string blocks = value(context, "context=");
+        params.geometricContext = blocks != "0";
+        params.contextBlocks.clear();
+        std::istringstream list(blocks);
+        for (std::string item; params.geometricContext && std::getline(list, item, ',');) params.contextBlocks.push_back(std::stoi(item));
     } catch (const std::logic_error&) {
         throw InputError(fmt::format("unreadable feature layout '{}'", layout));
     }
@@ -405,7 +411,11 @@ const VopParams& checked(const VopParams& p)
 VoxelOrientedPatch::VoxelOrientedPatch(const Scene& scene, const SceneFrame& frame, VopParams params)
     : VoxelFeatures(scene, frame, vopReach(checked(params), scene.voxelSize()), ChannelKind::VopLab, params.guard), mParams(params)
 {
-    if (params.geometricContext) mContext = std::make_unique<GeometricContext>(scene, frame);
+    if (params.geometricContext) {
+        GeometricContextParams context;
+        context.blockLeaves = params.contextBlocks;
+        mContext = std::make_unique<GeometricContext>(scene, frame, context);
+    }
     const int r = params.patchSize, pixels = r * r;
     const float h = 0.5f * float(r - 1);
     const float step = static_cast<float>(params.pixelSize / scene.voxelSize());

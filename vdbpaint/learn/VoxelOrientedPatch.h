@@ -105,14 +105,17 @@ struct VopParams {
     double orientationPixelSize = 0.0;
     bool refineOrientation = true; ///< parabolic refinement of the peak bin (else the bin centre)
     LabRatioGuard guard;
-    /// Append the GeometricContext values (local shape, ceiling, footprint) after the height.
+    /// Append the GeometricContext values (local shape, footprint) after the height.
     bool geometricContext = true;
+    /// Its shape blocks, leaves per side (GeometricContextParams::blockLeaves).
+    std::vector<int> contextBlocks = GeometricContextParams{}.blockLeaves;
 };
 
 /// The paper's patch: 13 x 13 pixels of 1 cm, no geometric context.
 VopParams paperVopParams();
 
-/// The text a forest keeps of the features it was trained on: "vop patch=R pixel=M context=0|1".
+/// The text a forest keeps of the features it was trained on: "vop patch=R pixel=M context=C",
+/// C = 0 without the geometric context, else its block sizes joined by commas ("1", "1,3,5").
 std::string vopLayout(const VopParams& params);
 /// The parameters of a vopLayout() text; an empty text is a forest from before layouts were kept
 /// (paperVopParams()). @throw InputError for any other text.
@@ -210,7 +213,9 @@ public:
     /// for leaf-parallel callers. A leaf without band voxels gives empty vectors.
     void computeLeaf(const openvdb::Coord& origin, std::vector<int>& offsets, std::vector<float>& out) const;
 
-    /// Rebuilds the channel tree from the scene's current grids (TBB-parallel).
+    /// Rebuilds the channel tree from the scene's current grids (TBB-parallel). A
+    /// VoxelOrientedPatch's geometric context stays as it was built: construct a new one after
+    /// the surface has changed much.
     void refresh();
 
     const Scene& scene() const { return mScene; }
