@@ -65,3 +65,11 @@ build_cli() {
   configure -DVDBPAINT_BUILD_TESTS=OFF -DVDBPAINT_BUILD_BENCH=OFF -DVDBPAINT_BUILD_VIEWER=$viewer
   cmake --build "$BUILD_DIR" -j "$JOBS" --target "${targets[@]}" >>"$BUILD_DIR.log" 2>&1 || build_failed
 }
+
+# require_scannet_data SCRIPT: sets DATA to the shared data set (VDBPAINT_DATA, default
+# ../shared/data beside the repository) or exits naming SCRIPT when its ScanNet scans are missing.
+require_scannet_data() {
+  DATA="${VDBPAINT_DATA:-$ROOT/../shared/data}"
+  [ -d "$DATA/scannet-rooms" ] && [ -d "$DATA/scannet-scene0000" ] ||
+    { echo "$1: no ScanNet scans under $DATA (set VDBPAINT_DATA)" >&2; exit 1; }
+}

@@ -28,10 +28,8 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-DATA="${VDBPAINT_DATA:-$ROOT/../shared/data}"
+require_scannet_data forest-figures.sh
 WORK="${WORK:-$BUILD_DIR/forest-figures}"
-[ -d "$DATA/scannet-rooms" ] && [ -d "$DATA/scannet-scene0000" ] ||
-  { echo "forest-figures.sh: no ScanNet scans under $DATA (set VDBPAINT_DATA)" >&2; exit 1; }
 if [ "$BUILD" -eq 1 ]; then
   install_missing_packages "${CLI_PACKAGES[@]}"
   build_cli

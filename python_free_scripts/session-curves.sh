@@ -24,10 +24,8 @@ for arg in "$@"; do
     *) WORK="$arg" ;;
   esac
 done
-DATA="${VDBPAINT_DATA:-$ROOT/../shared/data}"
+require_scannet_data session-curves.sh
 WORK="${WORK:-$BUILD_DIR/session-curves}"
-[ -d "$DATA/scannet-rooms" ] && [ -d "$DATA/scannet-scene0000" ] ||
-  { echo "session-curves.sh: no ScanNet scans under $DATA (set VDBPAINT_DATA)" >&2; exit 1; }
 if [ "$BUILD" -eq 1 ]; then
   install_missing_packages "${CLI_PACKAGES[@]}" gnuplot-nox
   build_cli

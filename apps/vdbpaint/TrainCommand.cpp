@@ -57,7 +57,7 @@ void addTrainCommand(CLI::App& app)
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     cmd->add_flag("!--no-context", args->params.features.geometricContext,
-                  "Leave out the geometric context (local shape at three scales, height below the ceiling, distance to the room's outline): "
+                  "Leave out the geometric context (local shape around the voxel, distance to the room's outline): "
                   "the paper's patch, normal angle and height only");
     const std::map<std::string, TrainingSource> sources{
         {"labels", TrainingSource::Labels}, {"user", TrainingSource::User}, {"confident", TrainingSource::Confident}};
@@ -82,7 +82,7 @@ void addTrainCommand(CLI::App& app)
         for (const std::string& file : args->inputs) {
             scenes.push_back(Scene::load(file));
             try {
-                trainingLabels(scenes.back(), args->params);
+                requireTrainingGrids(scenes.back(), args->params);
             } catch (const InputError& e) {
                 throw InputError(fmt::format("{}: {}", file, e.what()));
             }

@@ -224,11 +224,11 @@ const float* GeometricContext::leafShape(const openvdb::Coord& ijk) const
 
 void GeometricContext::roomValues(const openvdb::Coord& ijk, float* out) const
 {
-    const Eigen::Vector3f q = mIndexToFrame * Eigen::Vector3f(float(ijk.x()), float(ijk.y()), float(ijk.z())) + mFrameOffset;
     if (mFootprintDistance.empty()) {
         out[0] = kContextNaN;
         return;
     }
+    const Eigen::Vector3f q = mIndexToFrame * Eigen::Vector3f(float(ijk.x()), float(ijk.y()), float(ijk.z())) + mFrameOffset;
     const int col = static_cast<int>(std::floor((q.x() - mFootprintOriginX) / mFootprintCell));
     const int row = static_cast<int>(std::floor((q.y() - mFootprintOriginY) / mFootprintCell));
     const bool inGrid = row >= 0 && col >= 0 && row < mFootprintDistance.rows && col < mFootprintDistance.cols;

@@ -13,29 +13,35 @@
 
 namespace vdbpaint {
 
-openvdb::Int32Grid::ConstPtr trainingLabels(const Scene& scene, const TrainingParams& params)
+void requireTrainingGrids(const Scene& scene, const TrainingParams& params)
 {
     switch (params.source) {
     case TrainingSource::User:
         if (!scene.userLabel) throw InputError("the scene has no 'user_label' grid (no strokes) to train on");
-        return scene.userLabel;
-    case TrainingSource::Confident: break;
+        return;
+    case TrainingSource::Confident:
+        if (!scene.label || !scene.labelQ) throw InputError("training on confident labels needs the 'label' and 'label_q' grids (run label first)");
+        if (!(params.minConfidence >= 0.0f && params.minConfidence <= 1.0f))
+            throw InputError(fmt::format("the training confidence must be in [0, 1] (got {})", params.minConfidence));
+        return;
     default:
         if (!scene.label) throw InputError("the scene has no 'label' grid to train on (run label first)");
-        return scene.label;
     }
-    if (!scene.label || !scene.labelQ) throw InputError("training on confident labels needs the 'label' and 'label_q' grids (run label first)");
-    if (!(params.minConfidence >= 0.0f && params.minConfidence <= 1.0f))
-        throw InputError(fmt::format("the training confidence must be in [0, 1] (got {})", params.minConfidence));
+}
+
+openvdb::Int32Grid::ConstPtr trainingLabels(const Scene& scene, const TrainingParams& params)
+{
+    requireTrainingGrids(scene, params);
+    if (params.source == TrainingSource::User) return scene.userLabel;
+    if (params.source == TrainingSource::Labels) return scene.label;
     openvdb::Int32Grid::Ptr out = scene.label->deepCopy();
     const openvdb::Int64Grid::ConstAccessor q = scene.labelQ->getConstAccessor();
     const openvdb::Int32Tree* user = scene.userLabel ? &scene.userLabel->tree() : nullptr;
     for (auto it = out->beginValueOn(); it; ++it) {
         if (user && user->getValue(it.getCoord()) > 0) continue;
         int64_t packed = 0;
-        const bool sure = q.probeValue(it.getCoord(), packed) && ClassDistribution::unpack(packed).top() == *it &&
-                          ClassDistribution::unpack(packed).probability(0) >= params.minConfidence;
-        if (!sure) it.setValueOff();
+        const ClassDistribution d = q.probeValue(it.getCoord(), packed) ? ClassDistribution::unpack(packed) : ClassDistribution{};
+        if (!(d.top() == *it && d.probability(0) >= params.minConfidence)) it.setValueOff();
     }
     return out;
 }

@@ -56,8 +56,12 @@ struct TrainingReport {
     }
 };
 
-/// The labels @a scene contributes under @a params.source (a new grid; the scene's own for Labels).
-/// @throw InputError when the grids that source needs are missing.
+/// @throw InputError when @a scene lacks the grids params.source needs (or minConfidence is out of
+/// range); no grid is copied.
+void requireTrainingGrids(const Scene& scene, const TrainingParams& params);
+
+/// The labels @a scene contributes under @a params.source (a new grid for Confident; the scene's
+/// own otherwise). @throw InputError as requireTrainingGrids.
 openvdb::Int32Grid::ConstPtr trainingLabels(const Scene& scene, const TrainingParams& params);
 
 /// Trains a forest on @a scenes (each needs the grids of params.source) with their frames (same order).
