@@ -29,6 +29,8 @@ endif()
 set(VDBPAINT_TEST_ENV "")
 if(VDBPAINT_SANITIZE)
   set(VDBPAINT_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+elseif(VDBPAINT_TSAN)
+  set(VDBPAINT_TEST_ENV "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp second_deadlock_stack=1")
 endif()
 gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "${VDBPAINT_TEST_ENV}")
 

@@ -1,8 +1,10 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 #include "Progress.h"
 #include "SequenceArgs.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/SurfaceAccuracy.h"
 #include "vdbpaint/export/Surface.h"
 #include "vdbpaint/fusion/SequenceFusion.h"
@@ -29,9 +31,9 @@ void addAccuracyCommand(CLI::App& app)
     cmd->add_option("--grid", args->grid, "surface (re-distanced, as exported) or sdf (the raw projective TSDF)")
         ->check(CLI::IsMember({"surface", "sdf"}))
         ->capture_default_str();
-    cmd->add_option("--min-depth", args->minDepth, "metres")->capture_default_str();
-    cmd->add_option("--max-depth", args->maxDepth, "metres")->capture_default_str();
-    cmd->add_option("--stride", args->stride, "Use every Nth pixel in x and y")->capture_default_str();
+    cmd->add_option("--min-depth", args->minDepth, "metres")->check(nonNegative())->capture_default_str();
+    cmd->add_option("--max-depth", args->maxDepth, "metres")->check(positive())->capture_default_str();
+    cmd->add_option("--stride", args->stride, "Use every Nth pixel in x and y")->check(CLI::Range(1, 4096))->capture_default_str();
     cmd->callback([args] {
         const Scene scene = Scene::load(args->scene);
         const openvdb::FloatGrid::Ptr grid = args->grid == "surface" ? redistancedSurface(scene) : scene.sdf;

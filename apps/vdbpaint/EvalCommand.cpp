@@ -1,6 +1,8 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/LabelEvaluation.h"
 #include "vdbpaint/scene/Scene.h"
 

@@ -1,6 +1,8 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/export/DccExport.h"
 #include "vdbpaint/export/Surface.h"
 
@@ -23,6 +25,9 @@ struct ExportArgs {
 void runExport(const ExportArgs& args)
 {
     if (args.vdb.empty() && args.mesh.empty()) throw InputError("export: give --vdb FILE and/or --mesh FILE");
+    if (!args.vdb.empty()) checkOutputPath(args.vdb, {".vdb"}, {args.input});
+    if (!args.mesh.empty()) checkOutputPath(args.mesh, {".ply"}, {args.input});
+    checkDistinctOutputs({args.vdb, args.mesh});
     const Scene scene = Scene::load(args.input);
     if (!args.vdb.empty()) {
         DccExportOptions options;

@@ -1,8 +1,10 @@
 #include "Commands.h"
 #include "Progress.h"
 #include "SequenceArgs.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/fusion/LabelImageFusion.h"
 #include "vdbpaint/fusion/SequenceFusion.h"
 #include "vdbpaint/scene/ClassTable.h"
@@ -59,6 +61,9 @@ void runFuse(const FuseArgs& args)
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
     const double trunc = args.trunc > 0 ? args.trunc : 4.0 * args.voxel;
+    if (trunc < args.voxel)
+        throw InputError(fmt::format("--trunc {} m is less than one voxel ({} m): the band would have holes", trunc, args.voxel));
+    checkOutputPath(args.output, {".vdb"});
     const FrameRange range = parseFrameRange(args.seq.frames);
     auto sequence = openSequence(args.seq.dir, args.seq.options());
     spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
@@ -81,6 +86,9 @@ void runFuse(const FuseArgs& args)
     bar.finish();
     spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", report.flushMs);
     if (report.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args.seq.dir));
+    if (scene.activeVoxelCount() == 0)
+        throw InputError(fmt::format("{}: no voxel was observed: no depth lies within --min-depth {} and --max-depth {} m",
+                                     args.seq.dir, args.minDepth, args.maxDepth));
     if (labels) {
         labels->writeTo(scene);
         spdlog::info("ground truth from {} labelled pixels: {} gt_label voxels, {} gt_instance voxels", labels->voteCount(),
@@ -103,12 +111,14 @@ void addFuseCommand(CLI::App& app)
     CLI::App* cmd = app.add_subcommand("fuse", "Fuse an RGB-D sequence into a TSDF volume (scene.vdb)");
     args->seq.add(*cmd);
     cmd->add_option("-o,--output", args->output, "Output scene volume (.vdb)")->required();
-    cmd->add_option("--voxel", args->voxel, "Voxel size, metres")->capture_default_str();
-    cmd->add_option("--trunc", args->trunc, "Truncation distance, metres (default: 4 voxels)");
-    cmd->add_option("--min-depth", args->minDepth, "Ignore depth nearer than this, metres")->capture_default_str();
-    cmd->add_option("--max-depth", args->maxDepth, "Ignore depth farther than this, metres")->capture_default_str();
-    cmd->add_option("--max-weight", args->maxWeight, "Cap of the accumulated weight per voxel (1-255)")->capture_default_str();
-    cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)");
+    cmd->add_option("--voxel", args->voxel, "Voxel size, metres")->check(between(kMinVoxelSize, kMaxVoxelSize))->capture_default_str();
+    cmd->add_option("--trunc", args->trunc, "Truncation distance, metres, at least one voxel (default: 4 voxels)")->check(positive());
+    cmd->add_option("--min-depth", args->minDepth, "Ignore depth nearer than this, metres")->check(nonNegative())->capture_default_str();
+    cmd->add_option("--max-depth", args->maxDepth, "Ignore depth farther than this, metres")->check(positive())->capture_default_str();
+    cmd->add_option("--max-weight", args->maxWeight, "Cap of the accumulated weight per voxel (1-255)")
+        ->check(between(1.0, 255.0))
+        ->capture_default_str();
+    cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
     cmd->add_flag("--strict", args->strict, "Stop at the first damaged frame (exit non-zero, write nothing)");
     cmd->add_flag("--no-color", args->noColor, "Do not fuse colour");
     cmd->add_flag("--carve", args->carve,

@@ -1,6 +1,8 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/io/PlyFile.h"
 #include "vdbpaint/scene/ScanImport.h"
 
@@ -33,15 +35,19 @@ void addImportCommand(CLI::App& app)
                   "'label' and 'instance' become the ground-truth grids gt_label and gt_instance");
     cmd->add_option("SCAN", args->scan, "PLY file: ascii or binary, points (with or without normals) or a mesh")->required();
     cmd->add_option("-o,--output", args->output, "Output scene volume (.vdb)")->required();
-    cmd->add_option("--voxel", args->voxel, "Voxel size, metres (2 cm suits scans with points 1-3 cm apart)")->capture_default_str();
-    cmd->add_option("--trunc", args->trunc, "Truncation distance, metres, 1 to 12 voxels (default: 4 voxels, 0.08 at 2 cm)");
+    cmd->add_option("--voxel", args->voxel, "Voxel size, metres (2 cm suits scans with points 1-3 cm apart)")
+        ->check(positive())
+        ->capture_default_str();
+    cmd->add_option("--trunc", args->trunc, "Truncation distance, metres, 1 to 12 voxels (default: 4 voxels, 0.08 at 2 cm)")
+        ->check(positive());
     cmd->add_option("--classes", args->classes, "Class table (lines 'id name [r g b]') stored in the scene");
     cmd->add_option("--viewpoint", args->viewpoint,
                     "x,y,z in metres that estimated normals face (default: the centre of the scan's bounding box)")
         ->delimiter(',');
     cmd->add_option("--neighbours", args->neighbours, "Nearest points a normal is estimated from, when the file has none")
+        ->check(CLI::Range(3, kMaxNormalNeighbours))
         ->capture_default_str();
-    cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)");
+    cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
     cmd->callback([args] {
         using Clock = std::chrono::steady_clock;
         const auto start = Clock::now();
@@ -57,6 +63,7 @@ void addImportCommand(CLI::App& app)
                 throw InputError(fmt::format("--viewpoint takes x,y,z (3 numbers), got {}", args->viewpoint.size()));
             params.viewpoint = Eigen::Vector3d(args->viewpoint[0], args->viewpoint[1], args->viewpoint[2]);
         }
+        checkOutputPath(args->output, {".vdb"}, {args->scan, args->classes});
         // Read the class table first: a bad one should fail before the long part.
         ClassTable classes;
         if (!args->classes.empty()) classes = ClassTable::read(args->classes);

@@ -1,7 +1,10 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/scene/ClassTable.h"
 #include "vdbpaint/scene/Scene.h"
+#include "vdbpaint/scene/VolumeCheck.h"
+#include "vdbpaint/core/Error.h"
 
 #include <fmt/format.h>
 #include <openvdb/tree/LeafManager.h>
@@ -34,15 +37,31 @@ std::map<int, openvdb::Index64> voxelsPerClass(const openvdb::Int32Grid& grid)
     return counts;
 }
 
+/// --check: prints every problem volumeProblems() finds; @throw InputError when there is one.
+void reportProblems(const std::string& file, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta)
+{
+    const std::vector<std::string> problems = volumeProblems(grids, meta);
+    const bool checksum = meta.getMetadata<openvdb::StringMetadata>("vdbpaint_checksum") != nullptr;
+    fmt::print("  check: {} problem{}{}\n", problems.size(), problems.size() == 1 ? "" : "s",
+               checksum ? "" : " (the file carries no vdbpaint checksum: damage to its voxels cannot be detected)");
+    for (const std::string& p : problems) fmt::print("    {}\n", p);
+    if (!problems.empty()) throw InputError(fmt::format("{}: {} problem{} found", file, problems.size(), problems.size() == 1 ? "" : "s"));
+}
+
 } // namespace
 
 void addInfoCommand(CLI::App& app)
 {
     auto file = std::make_shared<std::string>();
+    auto check = std::make_shared<bool>(false);
     CLI::App* cmd = app.add_subcommand(
         "info", "Describe a .vdb volume: grids, voxel size, active voxels, bounds, voxels per class, classes, memory");
     cmd->add_option("VOLUME", *file, "A .vdb file (scene or export)")->required();
-    cmd->callback([file] {
+    cmd->add_flag("--check", *check,
+                  "Also check the volume as every command does when it loads it (finite distances, one axis-aligned "
+                  "transform, value types and ranges, labels in the class table, the checksum); lists every problem "
+                  "and exits 1 if there is one");
+    cmd->callback([file, check] {
         openvdb::MetaMap::Ptr meta;
         openvdb::GridPtrVecPtr grids = readVdb(*file, &meta);
         ClassTable table;
@@ -86,6 +105,7 @@ void addInfoCommand(CLI::App& app)
         else
             fmt::print("  classes: none\n");
         fmt::print("  memory: {:.2f} MiB in {} grids\n", double(total) / (1024.0 * 1024.0), grids->size());
+        if (*check) reportProblems(*file, *grids, *meta);
     });
 }
 

@@ -1,7 +1,9 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/label/Labeling.h"
 
 #include <fmt/format.h>
@@ -18,24 +20,27 @@ void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method,
     cmd.add_option("--solver", method, "fast (sampled neighbourhood) or reference (every neighbour within the radius)")
         ->check(CLI::IsMember({"fast", "reference"}))
         ->capture_default_str();
-    cmd.add_option(radiusOption, p.radius, "Neighbourhood radius, metres")->capture_default_str();
-    cmd.add_option("--theta-p", p.thetaP, "Weight of the position kernel (eq. 4)")->capture_default_str();
-    cmd.add_option("--theta-a", p.thetaA, "Weight of the colour kernel (eq. 4)")->capture_default_str();
-    cmd.add_option("--theta-n", p.thetaN, "Weight of the normal kernel (eq. 4)")->capture_default_str();
-    cmd.add_option("--sigma-p", p.sigmaP, "Width of the position kernel, metres")->capture_default_str();
-    cmd.add_option("--sigma-a", p.sigmaA, "Width of the colour kernel, RGB units 0..1")->capture_default_str();
-    cmd.add_option("--sigma-n", p.sigmaN, "Width of the normal kernel, unit-normal difference")->capture_default_str();
+    cmd.add_option(radiusOption, p.radius, "Neighbourhood radius, metres")->check(positive())->capture_default_str();
+    cmd.add_option("--theta-p", p.thetaP, "Weight of the position kernel (eq. 4)")->check(nonNegative())->capture_default_str();
+    cmd.add_option("--theta-a", p.thetaA, "Weight of the colour kernel (eq. 4)")->check(nonNegative())->capture_default_str();
+    cmd.add_option("--theta-n", p.thetaN, "Weight of the normal kernel (eq. 4)")->check(nonNegative())->capture_default_str();
+    cmd.add_option("--sigma-p", p.sigmaP, "Width of the position kernel, metres")->check(positive())->capture_default_str();
+    cmd.add_option("--sigma-a", p.sigmaA, "Width of the colour kernel, RGB units 0..1")->check(positive())->capture_default_str();
+    cmd.add_option("--sigma-n", p.sigmaN, "Width of the normal kernel, unit-normal difference")->check(positive())->capture_default_str();
     cmd.add_option("--theta-bg", p.thetaBackground, "Cost of a non-background class where nothing is known (eq. 5)")
+        ->check(nonNegative())
         ->capture_default_str();
     cmd.add_option("--theta-seg", p.thetaSegment,
                    "Weight of the segment-consistency term: voxels are pulled towards the classes their surface segment "
                    "holds (0: off; the segments are made with the --seg-* options when the volume has none)")
-        ->check(CLI::NonNegativeNumber)
+        ->check(nonNegative())
         ->capture_default_str();
     addSegmentationOptions(cmd, p.segmentation);
     cmd.add_option("--stencil", p.fastStencilSize, "Fast solver: neighbourhood offsets sampled (>= 6; the face neighbours and symmetric pairs, chosen to be as isotropic as the full neighbourhood)")
+        ->check(CLI::Range(6, 100000))
         ->capture_default_str();
     cmd.add_option("--confidence", p.confidence, "Skip voxels at least this sure of their label (adaptive scheduling; > 1 disables)")
+        ->check(nonNegative())
         ->capture_default_str();
 }
 
@@ -73,10 +78,11 @@ void addLabelCommand(CLI::App& app)
     cmd->add_option("--strokes", args->strokes, "Strokes file (paint/erase/enclose lines; solve lines run mean-field there)")->required();
     cmd->add_option("-o,--output", args->output, "Output volume")->required();
     cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     addMeanFieldOptions(*cmd, args->params, args->method);
     cmd->callback([args] {
+        checkOutputPath(args->output, {".vdb"}, {args->input, args->classes, args->strokes});
         Scene scene = Scene::load(args->input);
         if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
         if (scene.classes.size() < 2)

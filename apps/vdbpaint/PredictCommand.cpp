@@ -1,7 +1,9 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/label/Labeling.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/ForestPrediction.h"
@@ -34,20 +36,21 @@ void addPredictCommand(CLI::App& app)
     cmd->add_option("--classes", args->classes, "Class table file; default: the scene's own");
     cmd->add_option("--up", args->up, "World up vector x,y,z (default: estimated from the normals and the floor)");
     cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations (0: forest only)")
-        ->check(CLI::NonNegativeNumber)
+        ->check(nonNegative())
         ->capture_default_str();
     cmd->add_option("--gamma", args->gamma, "Eq. (14): weight of the previous Q against the forest's prediction, 0..1")
-        ->check(CLI::Range(0.0f, 1.0f))
+        ->check(between(0.0, 1.0))
         ->capture_default_str();
     cmd->add_option("--unary-weight", args->unaryWeight, "Scale of the forest unaries -log P_F (eq. 9 has 1; below 1 lets mean-field outvote the forest's voxel-by-voxel errors)")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     cmd->add_option("--prior-power", args->priorPower,
                     "Multiply the forest's class-balanced P_F by the class shares of its training labels raised to this power (0: no prior, 1: the full shares)")
-        ->check(CLI::Range(0.0f, 2.0f))
+        ->check(between(0.0, 2.0))
         ->capture_default_str();
     addMeanFieldOptions(*cmd, args->params, args->method);
     cmd->callback([args] {
+        checkOutputPath(args->output, {".vdb"}, {args->input, args->model, args->classes});
         Scene scene = Scene::load(args->input);
         if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
         const StreamingForest forest = loadForest(args->model);

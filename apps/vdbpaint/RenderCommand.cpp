@@ -1,6 +1,9 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/render/ImageOutput.h"
 #include "vdbpaint/render/RayCaster.h"
 
@@ -10,6 +13,22 @@
 #include <memory>
 
 namespace vdbpaint::cli {
+
+namespace {
+
+/// Checks every image output before the scene is loaded: kinds, folders, none of them an input.
+void checkRenderOutputs(const std::string& color, const std::string& depth, const std::string& normals,
+                        const std::string& labels, const std::vector<std::filesystem::path>& inputs)
+{
+    const std::vector<std::string> image = {".png", ".jpg", ".jpeg"};
+    if (!color.empty()) checkOutputPath(color, image, inputs);
+    if (!depth.empty()) checkOutputPath(depth, {".exr"}, inputs);
+    if (!normals.empty()) checkOutputPath(normals, image, inputs);
+    if (!labels.empty()) checkOutputPath(labels, image, inputs);
+    checkDistinctOutputs({color, depth, normals, labels});
+}
+
+} // namespace
 
 void addRenderCommand(CLI::App& app)
 {
@@ -28,8 +47,8 @@ void addRenderCommand(CLI::App& app)
     cmd->add_option("--depth", args->depth, "Depth image, 32-bit float OpenEXR in metres (.exr)");
     cmd->add_option("--normals", args->normals, "World-normal image (.png)");
     cmd->add_option("--labels", args->labels, "Label-colour image (.png)");
-    cmd->add_option("--min-depth", args->minDepth, "Nearest surface to show, metres")->capture_default_str();
-    cmd->add_option("--max-depth", args->maxDepth, "Farthest surface to show, metres")->capture_default_str();
+    cmd->add_option("--min-depth", args->minDepth, "Nearest surface to show, metres")->check(nonNegative())->capture_default_str();
+    cmd->add_option("--max-depth", args->maxDepth, "Farthest surface to show, metres")->check(positive())->capture_default_str();
     cmd->callback([args] {
         if (args->color.empty() && args->depth.empty() && args->normals.empty() && args->labels.empty())
             throw InputError("render: give at least one of -o, --depth, --normals, --labels");
@@ -40,6 +59,9 @@ void addRenderCommand(CLI::App& app)
             throw InputError(fmt::format("--size: expected WxH, got '{}'", args->size));
         k.width = w;
         k.height = h;
+        // Per pixel: colour, normal and label images (3 bytes each), depth (4) and the ray's hit.
+        requireMemory(double(w) * double(h) * 40.0, fmt::format("a {}x{} render", w, h), "give a smaller --size");
+        checkRenderOutputs(args->color, args->depth, args->normals, args->labels, {args->input, args->pose});
         const Pose pose = readPoseFile(args->pose);
         const Scene scene = Scene::load(args->input);
         const RenderedView view = rayCast(scene, k, pose, scene.label.get(), RayCastOptions{args->minDepth, args->maxDepth});

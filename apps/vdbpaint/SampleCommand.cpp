@@ -1,9 +1,11 @@
 // vdbpaint sample: renders the built-in synthetic room (or a scene file) into an RGB-D sequence
 // with ground-truth labels, in the 7-Scenes layout 'vdbpaint fuse' reads.
 #include "Commands.h"
+#include "../common/CliChecks.h"
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/sample/SyntheticScene.h"
 
 #include <fmt/format.h>

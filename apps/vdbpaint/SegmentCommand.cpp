@@ -1,5 +1,7 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/segment/SurfaceSegmentation.h"
 
 #include <fmt/format.h>
@@ -12,16 +14,16 @@ namespace vdbpaint::cli {
 void addSegmentationOptions(CLI::App& cmd, SegmentationParams& p)
 {
     cmd.add_option("--seg-threshold", p.threshold, "Segmentation: k of the merge predicate (larger: larger segments)")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     cmd.add_option("--seg-colour", p.colourWeight, "Segmentation: weight of the RGB difference (0..1 units) against the normal term")
-        ->check(CLI::NonNegativeNumber)
+        ->check(nonNegative())
         ->capture_default_str();
     cmd.add_option("--seg-convex", p.convexFactor, "Segmentation: scale of the normal term on convex creases (1: no convexity cue)")
-        ->check(CLI::Range(0.0, 1.0))
+        ->check(between(0.0, 1.0))
         ->capture_default_str();
     cmd.add_option("--seg-min", p.minVoxels, "Segmentation: smaller segments are merged into a neighbour, voxels")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
 }
 
@@ -38,6 +40,7 @@ void addSegmentCommand(CLI::App& app)
     cmd->add_option("-o,--output", args->output, "Output volume")->required();
     addSegmentationOptions(*cmd, args->params);
     cmd->callback([args] {
+        checkOutputPath(args->output, {".vdb"}, {args->input});
         Scene scene = Scene::load(args->input);
         const auto start = std::chrono::steady_clock::now();
         SegmentationStats stats;

@@ -1,5 +1,6 @@
 #pragma once
 // Options shared by the commands that read an RGB-D sequence (fuse, accuracy).
+#include "../common/CliChecks.h"
 #include "vdbpaint/core/Camera.h"
 #include "vdbpaint/io/SequenceReader.h"
 
@@ -26,7 +27,7 @@ struct SequenceArgs {
         cmd.add_option("--format", format, "Layout: 7scenes, redwood (ICL-NUIM/Open3D), tum (default: detected)");
         cmd.add_option("--intrinsics", intrinsics, "Depth camera fx,fy,cx,cy in pixels (overrides the layout's)");
         cmd.add_option("--camera", camera, "Intrinsics preset: primesense (525,525,319.5,239.5), kinect (585,585,320,240)");
-        cmd.add_option("--depth-scale", depthScale, "PNG depth units per metre (default: 1000, TUM 5000)");
+        cmd.add_option("--depth-scale", depthScale, "PNG depth units per metre (default: 1000, TUM 5000)")->check(positive());
         cmd.add_option("--frames", frames, "FIRST:LAST:STEP, LAST exclusive (default: all)");
     }
 

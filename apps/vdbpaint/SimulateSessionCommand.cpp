@@ -1,8 +1,10 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 #include "Progress.h"
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/SessionCurve.h"
 #include "vdbpaint/eval/SimulatedSession.h"
 #include "vdbpaint/scene/Scene.h"
@@ -114,6 +116,11 @@ void run(Args& a)
     if (int(a.guided) + int(a.random) > 1) throw InputError("--guided and --random exclude each other");
     a.session.user = a.guided ? SessionUser::Guided : a.random ? SessionUser::Random : SessionUser::Corrective;
     a.meanField.method = a.method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
+    checkOutputPath(a.output, {}, {a.scene});
+    checkOutputPath(a.curve, {}, {a.scene});
+    if (a.instances) checkOutputPath(a.output + ".classes", {}, {a.scene});
+    if (!a.save.empty()) checkOutputPath(a.save, {".vdb"}, {a.scene});
+    checkDistinctOutputs({a.output, a.curve, a.save});
     const auto start = std::chrono::steady_clock::now();
     openvdb::Int32Grid::Ptr gt;
     size_t objects = 0;
@@ -167,14 +174,14 @@ void addSimulateSessionCommand(CLI::App& app)
                       ->check(CLI::Range(1, 1000000))
                       ->capture_default_str();
     a->radius = cmd->add_option("--radius", a->session.radius, "Dab radius, metres (--instances: default half a voxel, a click)")
-                    ->check(CLI::PositiveNumber)
+                    ->check(positive())
                     ->capture_default_str();
     cmd->add_flag("--instances", a->instances, "Every ground-truth object (gt_instance) its own class; writes OUTPUT.classes");
     cmd->add_flag("--guided", a->guided, "The user paints where the labels are least sure (suggestions, no ground truth)");
     cmd->add_flag("--random", a->random, "The user paints ground-truth voxels drawn at random");
     cmd->add_option("--seed", a->session.seed, "Seed of the random user")->capture_default_str();
     cmd->add_option("--iterations", a->session.maxIterations, "At most this many mean-field iterations per round")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     cmd->add_option("--save", a->save, "Also write the labelled scene at the end");
     addMeanFieldOptions(*cmd, a->meanField, a->method, "--mf-radius");

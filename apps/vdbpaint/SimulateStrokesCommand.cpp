@@ -1,7 +1,9 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/SimulatedUser.h"
 #include "vdbpaint/label/StrokeFile.h"
 #include "vdbpaint/scene/Scene.h"
@@ -26,10 +28,11 @@ void addSimulateStrokesCommand(CLI::App& app)
     cmd->add_option("--per-points", args->params.pointsPerDab, "One dab per this many ground-truth voxels of an instance")
         ->check(CLI::Range(1, 1000000000))
         ->capture_default_str();
-    cmd->add_option("--radius", args->params.radius, "Dab radius, metres")->check(CLI::PositiveNumber)->capture_default_str();
+    cmd->add_option("--radius", args->params.radius, "Dab radius, metres")->check(positive())->capture_default_str();
     cmd->add_option("--seed", args->params.seed, "Seed of the random choice of dab voxels")->capture_default_str();
     cmd->add_option("-o,--output", args->output, "Strokes file to write")->required();
     cmd->callback([args] {
+        checkOutputPath(args->output, {}, {args->scene});
         const Scene scene = Scene::load(args->scene);
         for (const auto& [grid, name] : {std::pair{scene.gtInstance, "gt_instance"}, std::pair{scene.gtLabel, "gt_label"}})
             if (!grid) throw InputError(fmt::format("{}: no Int32 grid '{}' (import a labelled scan first)", args->scene, name));

@@ -1,7 +1,9 @@
 #include "Commands.h"
+#include "../common/CliChecks.h"
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/Training.h"
 
@@ -40,13 +42,13 @@ void addTrainCommand(CLI::App& app)
     cmd->add_option("--seed", args->params.forest.seed, "Seed of every random choice (runs are deterministic per seed)")->capture_default_str();
     cmd->add_option("--up", args->up, "World up vector x,y,z (default: estimated from the normals and the floor)");
     cmd->add_option("--epochs", args->params.epochs, "Forest updates; each draws --per-class voxels of every class")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     cmd->add_option("--per-class", args->params.perClass, "Voxels per class per volume per epoch (the paper: 1000)")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     cmd->add_option("--depth", args->params.forest.maxDepth, "Maximum tree depth")->check(CLI::Range(0, 64))->capture_default_str();
-    cmd->add_option("--reservoir", args->params.forest.reservoirSize, "Samples kept per leaf (K)")->check(CLI::PositiveNumber)->capture_default_str();
+    cmd->add_option("--reservoir", args->params.forest.reservoirSize, "Samples kept per leaf (K)")->check(positive())->capture_default_str();
     cmd->add_option("--splits", args->params.forest.maxSplitsPerUpdate, "Leaves split per tree per epoch at most (the paper: 4)")
         ->check(CLI::Range(1, 1024))
         ->capture_default_str();
@@ -54,7 +56,7 @@ void addTrainCommand(CLI::App& app)
         ->check(CLI::Range(3, 31))
         ->capture_default_str();
     cmd->add_option("--pixel", args->params.features.pixelSize, "Voxel-oriented patch: pixel size, metres")
-        ->check(CLI::PositiveNumber)
+        ->check(positive())
         ->capture_default_str();
     cmd->add_flag("!--no-context", args->params.features.geometricContext,
                   "Leave out the geometric context (local shape around the voxel, distance to the room's outline): "
@@ -67,7 +69,7 @@ void addTrainCommand(CLI::App& app)
         ->transform(CLI::CheckedTransformer(sources, CLI::ignore_case))
         ->capture_default_str();
     cmd->add_option("--min-confidence", args->params.minConfidence, "With --train-on confident: the least Q of a propagated voxel, 0..1")
-        ->check(CLI::Range(0.0f, 1.0f))
+        ->check(between(0.0, 1.0))
         ->capture_default_str();
     cmd->add_option("--context-blocks", args->params.features.contextBlocks,
                     "Geometric context: sizes of the shape blocks around a voxel, in 8^3-voxel leaves, odd, comma-separated (1,3,5 "
@@ -77,6 +79,7 @@ void addTrainCommand(CLI::App& app)
     cmd->callback([args] {
         // A leaf must be evaluated to be split.
         args->params.forest.maxEvaluationsPerUpdate = std::max(args->params.forest.maxEvaluationsPerUpdate, args->params.forest.maxSplitsPerUpdate);
+        checkOutputPath(args->output, {".forest"}, {args->inputs.begin(), args->inputs.end()});
         std::vector<Scene> scenes;
         std::vector<SceneFrame> frames;
         for (const std::string& file : args->inputs) {

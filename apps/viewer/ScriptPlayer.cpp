@@ -31,7 +31,7 @@ void Viewer::runEvent(const ScriptEvent& e)
     using Kind = ScriptEvent::Kind;
     switch (e.kind) {
     case Kind::Class:
-        if (!mSession->scene().classes.contains(e.classId)) throw InputError(fmt::format("line {}: class {} is not in the class table", e.line, e.classId));
+        if (!mSession->scene().classes.contains(e.classId)) throw InputError(fmt::format("{}:{}: class {} is not in the class table", e.source, e.line, e.classId));
         selectClass(e.classId);
         break;
     case Kind::Paint: scriptDrag(e, false); break;
@@ -80,7 +80,7 @@ void Viewer::scriptKey(const ScriptEvent& e)
         const std::string mod = name.substr(0, plus);
         if (mod == "ctrl") ctrl = true;
         else if (mod == "shift") shift = true;
-        else throw InputError(fmt::format("line {}: unknown modifier '{}' (ctrl, shift)", e.line, mod));
+        else throw InputError(fmt::format("{}:{}: unknown modifier '{}' (ctrl, shift)", e.source, e.line, mod));
         name = name.substr(plus + 1);
     }
     const char code = name.size() == 1 ? name[0] : name == "space" ? ' ' : 0;

@@ -3,7 +3,9 @@
 #include "viewer/Viewer.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/learn/SceneFrame.h"
+#include "../common/CliChecks.h"
 #include "../vdbpaint/SequenceArgs.h" // the options fuse and accuracy take
 
 #include <CLI/CLI.hpp>
@@ -48,18 +50,24 @@ void addOptions(CLI::App& app, Args& a)
     app.add_option("--events", a.events, "Replay the user input of this file (format below), then exit; renders off-screen "
                                          "but still needs a display: use xvfb-run -a");
     app.add_option("--size", a.size, "Window size WxH, pixels")->capture_default_str();
-    app.add_option("--fov", o.verticalFovDegrees, "Vertical field of view, degrees")->check(CLI::Range(5.0, 150.0))->capture_default_str();
+    app.add_option("--fov", o.verticalFovDegrees, "Vertical field of view, degrees")->check(cli::between(5.0, 150.0))->capture_default_str();
     app.add_option("--autosave-minutes", o.autosaveMinutes, "Autosave unsaved strokes to <save>.autosave.vdb this often (0: never)")
-        ->check(CLI::NonNegativeNumber)
+        ->check(cli::nonNegative())
         ->capture_default_str();
     app.add_option("--up", a.up, "World up vector x,y,z for the forest's features (default: estimated)");
     app.add_option("--seed", o.session.forest.seed, "Seed of the forest and of its training samples")->capture_default_str();
     app.add_option("--trees", o.session.forest.trees, "Trees of the forest trained live")->check(CLI::Range(1, 64))->capture_default_str();
     a.seq.add(app, "--sequence");
-    app.add_option("--voxel", o.voxel, "With --sequence: voxel size, metres")->capture_default_str();
-    app.add_option("--trunc", o.truncation, "With --sequence: truncation, metres (default: 4 voxels)");
-    app.add_option("--min-depth", o.fusion.minDepth, "With --sequence: nearest depth fused, metres")->capture_default_str();
-    app.add_option("--max-depth", o.fusion.maxDepth, "With --sequence: farthest depth fused, metres")->capture_default_str();
+    app.add_option("--voxel", o.voxel, "With --sequence: voxel size, metres")
+        ->check(cli::between(kMinVoxelSize, kMaxVoxelSize))
+        ->capture_default_str();
+    app.add_option("--trunc", o.truncation, "With --sequence: truncation, metres (default: 4 voxels)")->check(cli::positive());
+    app.add_option("--min-depth", o.fusion.minDepth, "With --sequence: nearest depth fused, metres")
+        ->check(cli::nonNegative())
+        ->capture_default_str();
+    app.add_option("--max-depth", o.fusion.maxDepth, "With --sequence: farthest depth fused, metres")
+        ->check(cli::positive())
+        ->capture_default_str();
 }
 
 /// The viewer's options from the parsed command line. @throw InputError
@@ -71,6 +79,10 @@ viewer::ViewerOptions toOptions(const Args& a)
     if (std::sscanf(a.size.c_str(), "%d%c%d", &options.width, &x, &options.height) != 3 || x != 'x' || options.width < 64 ||
         options.height < 64 || options.width > 8192 || options.height > 8192)
         throw InputError(fmt::format("--size: expected WxH (64..8192), got '{}'", a.size));
+    // Saving over the volume opened is what Ctrl+S does by default; over the class table or the
+    // script, never. Its folder may still be made while the viewer runs: a failed save keeps the
+    // strokes beside the volume.
+    if (!a.save.empty()) checkOutputKind(a.save, {".vdb"}, {a.classes, a.events});
     options.scene = a.scene;
     options.save = a.save;
     options.classes = a.classes;
@@ -114,7 +126,7 @@ int main(int argc, char** argv)
         printStats(view.stats());
         return rc;
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        return app.exit(e) == 0 ? 0 : 1;
     } catch (const InputError& e) {
         std::fprintf(stderr, "vdbpaint-viewer: error: %s\n", e.what());
         return 1;

@@ -11,6 +11,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
 
 using namespace vdbpaint;
@@ -111,6 +114,39 @@ TEST(DepthImage, DamagedFilesAreFrameErrorsNamingTheFile)
         const std::string msg = messageOf<FrameError>([&] { readDepthImage(file, 1000.0); });
         EXPECT_EQ(msg.rfind(file.string() + ": ", 0), 0u) << msg;
     }
+}
+
+// Found by fuzz/FuzzDepthImage: a header attribute claiming 2 GB made OpenEXR allocate and clear
+// it before finding the file too short (10 s and 2 GB for 313 bytes).
+TEST(DepthImage, ExrAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesIt)
+{
+    TempDir tmp;
+    const fs::path file = tmp.path / "huge-attribute.exr";
+    std::string bytes("\x76\x2f\x31\x01\x02\x00\x00\x00", 8);
+    bytes += std::string("comments\0string\0", 16) + std::string("\xff\xff\xff\x7f", 4) + "a few bytes";
+    std::ofstream(file, std::ios::binary) << bytes;
+    const std::string msg = messageOf<FrameError>([&] { readDepthImage(file, 1000.0); });
+    EXPECT_EQ(msg.rfind(file.string() + ": damaged OpenEXR header: attribute 'comments' claims 2147483647 bytes", 0), 0u)
+        << msg;
+}
+
+// A data window beyond 16384 pixels a side is refused when OpenEXR opens the file: neither
+// allocated nor measured (its width would overflow an int here).
+TEST(DepthImage, ExrDataWindowBeyondTheSizeLimitIsFrameError)
+{
+    TempDir tmp;
+    const fs::path file = tmp.path / "wide.exr";
+    writeDepthExr(file, cv::Mat(3, 4, CV_32FC1, cv::Scalar(1.0)));
+    std::ifstream in(file, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string key("dataWindow\0box2i\0", 17);
+    const size_t at = bytes.find(key);
+    ASSERT_NE(at, std::string::npos);
+    const int32_t xMax = std::numeric_limits<int32_t>::max(); // the box, xMin yMin xMax yMax, follows its size
+    std::memcpy(&bytes[at + key.size() + 4 + 8], &xMax, 4);
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+    const std::string msg = messageOf<FrameError>([&] { readDepthImage(file, 1000.0); });
+    EXPECT_EQ(msg.rfind(file.string() + ": ", 0), 0u) << msg;
 }
 
 TEST(DepthImage, ColourImageAsDepthIsFrameErrorSayingWhatItIs)

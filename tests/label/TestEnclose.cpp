@@ -73,10 +73,11 @@ TEST(Enclose, APolygonOffTheSurfaceIsAnErrorNamingTheLine)
     Scene scene = planeWithSquare();
     Stroke s = encloseAround(-0.2, -0.04, 0.0, 0.14, 3);
     for (auto& p : s.polygon) p += Eigen::Vector2d(1000, 1000);
+    s.source = "room.strokes";
     try {
         encloseUnary(scene, s);
         FAIL() << "expected an error";
     } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("line 7"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("room.strokes:7: enclose stroke"), std::string::npos) << e.what();
     }
 }

@@ -94,6 +94,7 @@ TEST(StrokeFile, EveryBadLineNamesFileLineAndProblem)
         {"enclose 1 pose.txt", "enclose needs"},
         {"enclose 1 pose.txt 500,500,320,240 640by480" + poly, "image size '640by480'"},
         {"enclose 1 pose.txt 500,500,320,240 0x480" + poly, "image size '0x480'"},
+        {"enclose 1 pose.txt 500,500,320,240 100000x100000" + poly, "image size '100000x100000' is too large"},
         {"enclose 1 pose.txt 500,500,320 640x480" + poly, "intrinsics"},
         {"enclose 1 missing-pose.txt 500,500,320,240 640x480" + poly, "missing-pose.txt"},
         {"enclose 1 pose.txt 500,500,320,240 640x480 1 2 3 x 5 6", "'x' is not a finite number"},

@@ -47,8 +47,18 @@ TEST(EventScript, BadLinesNameTheFileAndLine)
     EXPECT_NE(errorOf("jump 1 2\n").find("unknown event 'jump'"), std::string::npos);
     EXPECT_NE(errorOf("lasso 1 2 3 4\n").find("at least 3"), std::string::npos);
     EXPECT_NE(errorOf("mode paint\n").find("ev.txt:1"), std::string::npos);
-    EXPECT_NE(errorOf("wait -5\n").find(">= 0"), std::string::npos);
+    EXPECT_NE(errorOf("wait -5\n").find("'wait' must be 0 to 3600000 ms"), std::string::npos);
+    EXPECT_NE(errorOf("wait 99999999999\n").find("ev.txt:1: 'wait' must be 0 to 3600000 ms"), std::string::npos);
     EXPECT_NE(errorOf("class 0\n").find("1..255"), std::string::npos);
     EXPECT_NE(errorOf("paint 1 x\n").find("'x' is not a number"), std::string::npos);
     EXPECT_THROW(readEventScript("/nonexistent/events.txt"), InputError);
+}
+
+TEST(EventScript, AByteOrderMarkIsSkippedAndEventsKnowTheirFile)
+{
+    const std::vector<ScriptEvent> events = parse("\xEF\xBB\xBF" "class 2\nwait 10\n");
+    ASSERT_EQ(events.size(), 2u);
+    EXPECT_EQ(events[0].classId, 2);
+    EXPECT_EQ(events[1].source, "ev.txt");
+    EXPECT_EQ(events[1].line, 2);
 }

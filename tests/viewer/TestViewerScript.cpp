@@ -4,6 +4,8 @@
 #include "../session/SessionFixtures.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
 #include <fstream>
@@ -171,6 +173,26 @@ TEST(ViewerScript, ABadEventLineIsAnErrorBeforeAnyWindowOpens)
     const CliResult r = runViewer(dir.path, "slab.vdb --events events.txt");
     EXPECT_EQ(r.rc, 1);
     EXPECT_NE(r.out.find("events.txt:2"), std::string::npos) << r.out;
+}
+
+TEST(ViewerScript, AGarbageVolumeOrALongWaitIsAnErrorBeforeAnyWindowOpens)
+{
+    TempDir dir;
+    Scene slab = slabScene();
+    slab.sdf->tree().setValueOn(slab.sdf->tree().cbeginLeaf()->origin(), std::nanf(""));
+    slab.save(dir.path / "nan.vdb");
+    writeText(dir.path / "events.txt", "wait 10\n");
+    const CliResult nan = runViewer(dir.path, "nan.vdb --events events.txt");
+    EXPECT_EQ(nan.rc, 1);
+    EXPECT_NE(nan.out.find("nan.vdb: grid 'sdf'"), std::string::npos) << nan.out;
+    slabScene().save(dir.path / "slab.vdb");
+    writeText(dir.path / "events.txt", "wait 99999999999\n");
+    const CliResult wait = runViewer(dir.path, "slab.vdb --events events.txt");
+    EXPECT_EQ(wait.rc, 1);
+    EXPECT_NE(wait.out.find("events.txt:1: 'wait' must be 0 to"), std::string::npos) << wait.out;
+    const CliResult save = runViewer(dir.path, "slab.vdb --events events.txt --save events.txt");
+    EXPECT_EQ(save.rc, 1);
+    EXPECT_NE(save.out.find("events.txt: the output must be a .vdb file"), std::string::npos) << save.out;
 }
 
 TEST(ViewerScript, TwoDragsOnScanNetShowLabelColoursAndSaveTheUserLabels)

@@ -1,6 +1,7 @@
 #include "vdbpaint/core/Camera.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/TextInput.h"
 
 #include <fmt/format.h>
 
@@ -67,6 +68,7 @@ Pose readPoseFile(const std::filesystem::path& file)
 {
     std::ifstream in(file);
     if (!in) throw InputError(fmt::format("{}: cannot open pose file", file.string()));
+    skipByteOrderMark(in);
     Eigen::Matrix4d m;
     for (int i = 0; i < 16; ++i) {
         std::string tok;

@@ -1,6 +1,7 @@
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
 #include "vdbpaint/fusion/internal/BandAllocation.h"
 #include "vdbpaint/fusion/internal/FusionRecord.h"
 #include "vdbpaint/fusion/internal/IntegrationKernel.h"
@@ -31,6 +32,42 @@ void checkFrame(const RgbdFrame& frame)
         throw FrameError(fmt::format("{}: colour is {}x{}, depth is {}x{}", frame.name, frame.color.cols,
                                      frame.color.rows, frame.depth.cols, frame.depth.rows));
     if (!frame.intrinsics.valid()) throw FrameError(fmt::format("{}: invalid intrinsics", frame.name));
+    const Intrinsics& k = frame.intrinsics;
+    if (!(k.cx >= -0.5 && k.cx <= k.width - 0.5 && k.cy >= -0.5 && k.cy <= k.height - 0.5))
+        throw InputError(fmt::format("{}: the principal point ({}, {}) lies outside the {}x{} depth image: the intrinsics "
+                                     "are not this camera's (give --intrinsics fx,fy,cx,cy)",
+                                     frame.name, k.cx, k.cy, k.width, k.height));
+}
+
+/// An upper bound of the bytes the band of @a frame allocates, were no leaf of it allocated yet:
+/// per valid pixel (every 4th in x and y), the voxels of its frustum within a truncation of the
+/// depth, plus two leaves' depth (16 voxels) of its footprint for the leaves the band cuts
+/// partly, at 12 bytes a voxel while fusing (sdf and record) and 16 more in the scene's weight
+/// and colour grids.
+double bandBytesUpperBound(const RgbdFrame& frame, const FusionParams& params, double voxel, double trunc)
+{
+    constexpr int kStep = 4;
+    const double pixel = double(kStep * kStep) / (frame.intrinsics.fx * frame.intrinsics.fy);
+    double voxels = 0.0;
+    for (int y = 0; y < frame.depth.rows; y += kStep) {
+        const float* row = frame.depth.ptr<float>(y);
+        for (int x = 0; x < frame.depth.cols; x += kStep) {
+            const double z = row[x];
+            if (!(z >= params.minDepth && z <= params.maxDepth)) continue;
+            const double near = std::max(z - trunc, 0.0), far = z + trunc;
+            const double volume = (far * far * far - near * near * near) / 3.0 * pixel;
+            voxels += volume / (voxel * voxel * voxel) + z * z * pixel / (voxel * voxel) * 16.0;
+        }
+    }
+    return voxels * 28.0;
+}
+
+/// @throw InputError when one frame's band alone would exceed the memory budget.
+void checkBandMemory(const RgbdFrame& frame, const FusionParams& params, double voxel, double trunc)
+{
+    requireMemory(bandBytesUpperBound(frame, params, voxel, trunc),
+                  fmt::format("{}: fusing this frame at {} m voxels and {} m truncation", frame.name, voxel, trunc),
+                  "use a larger --voxel or a smaller --trunc (the default is 4 voxels)");
 }
 
 /// The band's leaves in the sdf and record trees, those missing allocated.
@@ -171,11 +208,16 @@ void TsdfIntegrator::flush()
 IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
 {
     using namespace internal;
+    if (mImageSize.empty()) mImageSize = frame.depth.size();
+    else if (frame.depth.size() != mImageSize)
+        throw FrameError(fmt::format("{}: the depth image is {}x{}, the frames before it {}x{} (one camera, one size)",
+                                     frame.name, frame.depth.cols, frame.depth.rows, mImageSize.width, mImageSize.height));
     checkFrame(frame);
     const cv::Mat depth = frame.depth.isContinuous() ? frame.depth : frame.depth.clone();
     const cv::Mat color = frame.color.empty() || frame.color.isContinuous() ? frame.color : frame.color.clone();
     const double voxel = mScene.voxelSize();
     const double trunc = mScene.truncation();
+    checkBandMemory(frame, mParams, voxel, trunc);
 
     // Pass 1: the band's leaves, allocated where missing.
     const std::vector<BandLeaf> band = bandLeaves(frame, mParams, voxel, trunc);

@@ -77,8 +77,10 @@ public:
     TsdfIntegrator(const TsdfIntegrator&) = delete;
     TsdfIntegrator& operator=(const TsdfIntegrator&) = delete;
 
-    /// Fuses one frame. @throw FrameError naming the frame if its depth is not CV_32FC1 or the
-    /// colour size differs from the depth size.
+    /// Fuses one frame. @throw FrameError naming the frame if its depth is not CV_32FC1, the
+    /// colour size differs from the depth size, or its size differs from the first frame's.
+    /// @throw InputError if the principal point lies outside the image, or the frame's band alone
+    /// would need more memory than memoryBudgetBytes() (core/MemoryBudget.h).
     IntegrationStats integrate(const RgbdFrame& frame);
 
     /// Writes the weights and colours integrated since the last flush into the scene's "weight"
@@ -94,6 +96,7 @@ private:
     size_t mRecordLeaves = 0;
     std::vector<openvdb::Coord> mUnflushed; ///< leaf origins integrated since the last flush, repeats included
     bool mFlushAll = false; ///< more were integrated than mUnflushed lists
+    cv::Size mImageSize;    ///< of the first frame: a sequence's intrinsics hold for one image size
 };
 
 } // namespace vdbpaint

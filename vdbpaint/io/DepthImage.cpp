@@ -13,8 +13,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <string_view>
 
@@ -23,6 +27,8 @@ namespace vdbpaint {
 namespace internal {
 
 namespace {
+
+constexpr int kMaxExrSide = 16384; ///< pixels; depth renders are a few thousand
 
 bool endsWith(const std::string& s, std::string_view suffix)
 {
@@ -72,10 +78,47 @@ std::string channelNames(const Imf::ChannelList& channels)
     return out.empty() ? "none" : out;
 }
 
+/// OpenEXR allocates each header attribute at the size the file states before reading it, so a
+/// few hundred damaged bytes could ask for gigabytes (found by fuzz/FuzzDepthImage): every
+/// attribute must fit in what is left of the file.
+void checkExrAttributeSizes(const fs::path& file)
+{
+    const std::string path = file.string();
+    std::error_code ec;
+    const uintmax_t fileSize = fs::file_size(file, ec);
+    std::ifstream in(file, std::ios::binary);
+    char start[8]; // magic number, version and flags
+    if (ec || !in.read(start, sizeof start)) throw FrameError(fmt::format("{}: cannot read the OpenEXR header", path));
+    const bool multipart = (uint8_t(start[5]) & 0x10) != 0; // flag 0x1000: headers follow each other
+    bool headerEmpty = true;
+    for (std::string name, type; std::getline(in, name, '\0');) {
+        if (name.empty()) { // the end of a header; of the last one when it is empty
+            if (!multipart || headerEmpty) return;
+            headerEmpty = true;
+            continue;
+        }
+        headerEmpty = false;
+        char sizeBytes[4];
+        if (!std::getline(in, type, '\0') || !in.read(sizeBytes, sizeof sizeBytes)) break;
+        int32_t size = 0;
+        std::memcpy(&size, sizeBytes, sizeof size); // little-endian, as the file
+        const uintmax_t left = fileSize - uintmax_t(in.tellg());
+        if (size < 0 || uintmax_t(size) > left)
+            throw FrameError(fmt::format("{}: damaged OpenEXR header: attribute '{}' claims {} bytes, the file has {} left",
+                                         path, name.substr(0, 40), size, left));
+        in.seekg(size, std::ios::cur);
+    }
+    throw FrameError(fmt::format("{}: damaged OpenEXR header: the file ends inside it", path));
+}
+
 cv::Mat readExrDepth(const fs::path& file)
 {
     const std::string path = file.string();
     if (!Imf::isOpenExrFile(path.c_str())) throw FrameError(fmt::format("{}: not an OpenEXR file", path));
+    checkExrAttributeSizes(file);
+    // A damaged data window could otherwise ask for any image size (OpenEXR checks it on open).
+    static const bool limited = (Imf::Header::setMaxImageSize(kMaxExrSide, kMaxExrSide), true);
+    (void)limited;
     cv::Mat depth;
     try {
         Imf::InputFile in(path.c_str());
@@ -107,14 +150,38 @@ cv::Mat readExrDepth(const fs::path& file)
     return depth;
 }
 
-/// cv::imread that reports failures as FrameError instead of an empty Mat or cv::Exception.
+/// The bytes of @a file. @throw FrameError naming it when it cannot be read.
+std::vector<uchar> readBytes(const fs::path& file)
+{
+    std::ifstream in(file, std::ios::binary);
+    std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad() || (!in.eof() && in.fail())) throw FrameError(fmt::format("{}: cannot read the file", file.string()));
+    return bytes;
+}
+
+/// A JPEG stream starts with FF D8 FF and ends with the end-of-image marker FF D9 (perhaps
+/// followed by padding). libjpeg decodes a truncated one without an error: it prints "Premature
+/// end of JPEG file", without the file name, and fills the rest of the image with grey.
+void checkJpegIsComplete(const std::vector<uchar>& bytes, const fs::path& file)
+{
+    if (bytes.size() < 3 || bytes[0] != 0xFF || bytes[1] != 0xD8 || bytes[2] != 0xFF) return;
+    const size_t tail = bytes.size() - std::min<size_t>(bytes.size(), 64);
+    for (size_t i = bytes.size() - 1; i > tail; --i)
+        if (bytes[i - 1] == 0xFF && bytes[i] == 0xD9) return;
+    throw FrameError(fmt::format("{}: truncated JPEG (no end-of-image marker): the file is damaged", file.string()));
+}
+
+/// cv::imdecode of the file's bytes that reports failures as FrameError instead of an empty Mat
+/// or cv::Exception, and refuses a truncated JPEG.
 cv::Mat readImage(const fs::path& file, int flags)
 {
     const std::string path = file.string();
     if (!isFile(file)) throw FrameError(fmt::format("{}: no such file", path));
+    const std::vector<uchar> bytes = readBytes(file);
+    checkJpegIsComplete(bytes, file);
     cv::Mat image;
     try {
-        image = cv::imread(path, flags);
+        image = cv::imdecode(bytes, flags);
     } catch (const cv::Exception& e) {
         throw FrameError(fmt::format("{}: cannot read image: {}", path, e.what()));
     }

@@ -14,7 +14,8 @@ namespace vdbpaint {
 /// - OpenEXR (.exr, by extension): float metres as DCC renderers write depth passes, @a pngScale
 ///   unused. The channel is the first of: "Z"; a name ending in ".Z"; "depth" or a name ending
 ///   in "Depth"/".depth"; "R"; "Y". HALF and UINT channels are converted. Non-finite and <= 0
-///   values are invalid. Only the data window is read (its size is the image size).
+///   values are invalid. Only the data window is read (its size is the image size, at most 16384
+///   pixels a side).
 /// @param pngScale stored PNG value per metre, > 0
 /// @throw FrameError whose message starts with the file's path and says what is wrong (missing,
 ///        damaged, 8-bit or multi-channel PNG, EXR without a depth channel).

@@ -2,6 +2,7 @@
 /// @brief The "redwood" layout (Redwood, ICL-NUIM, Open3D): depth/, image/ or color/, trajectory.log.
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/TextInput.h"
 #include "vdbpaint/io/internal/Readers.h"
 
 #include <fmt/format.h>
@@ -26,6 +27,7 @@ std::vector<Eigen::Matrix4d> readTrajectoryLog(const fs::path& file)
 {
     std::ifstream in(file);
     if (!in) throw InputError(fmt::format("{}: cannot open trajectory", file.string()));
+    skipByteOrderMark(in);
     std::vector<Eigen::Matrix4d> poses;
     Eigen::Matrix4d m;
     int row = -1; // -1: expecting an entry's header line, 0..3: expecting that matrix row

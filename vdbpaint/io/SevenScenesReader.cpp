@@ -2,6 +2,7 @@
 /// @brief The "7scenes" layout: one folder of frame-NNNNNN.{depth,color,pose} files.
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/TextInput.h"
 #include "vdbpaint/io/internal/Readers.h"
 
 #include <fmt/format.h>
@@ -47,6 +48,7 @@ Intrinsics readIntrinsicsFile(const fs::path& file)
 {
     std::ifstream in(file);
     if (!in) throw InputError(fmt::format("{}: cannot open camera intrinsics", file.string()));
+    skipByteOrderMark(in);
     double k[9];
     for (int i = 0; i < 9; ++i) {
         if (!(in >> k[i]) || !std::isfinite(k[i]))
@@ -131,7 +133,11 @@ std::unique_ptr<SequenceReader> openSevenScenes(const fs::path& dir, const Seque
     const fs::path intrinsicsFile = dir / "camera-intrinsics.txt";
     if (opts.intrinsics) intrinsics = *opts.intrinsics;
     else if (isFile(intrinsicsFile)) intrinsics = readIntrinsicsFile(intrinsicsFile);
-    else intrinsics = cameraPreset("kinect");
+    else {
+        intrinsics = cameraPreset("kinect");
+        spdlog::info("{}: no camera-intrinsics.txt; using 7-Scenes' Kinect intrinsics (585, 585, 320, 240; "
+                     "--intrinsics or --camera to change)", dir.string());
+    }
 
     return std::make_unique<SevenScenesReader>(std::move(frames), intrinsics, depthScale(opts, kSevenScenesDepthScale));
 }

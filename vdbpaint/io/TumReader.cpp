@@ -3,6 +3,7 @@
 /// by timestamp.
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/TextInput.h"
 #include "vdbpaint/io/internal/Readers.h"
 
 #include <fmt/format.h>
@@ -46,6 +47,7 @@ std::vector<TimedLine> readTimedLines(const fs::path& file, size_t fieldCount)
     std::ifstream in(file);
     if (!in) throw InputError(fmt::format("{}: cannot open (the TUM layout needs rgb.txt, depth.txt and groundtruth.txt)",
                                           file.string()));
+    skipByteOrderMark(in);
     std::vector<TimedLine> lines;
     int lineNumber = 0;
     for (std::string line; std::getline(in, line);) {

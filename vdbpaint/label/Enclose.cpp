@@ -53,7 +53,7 @@ cv::Ptr<cv::ml::EM> fitColourModel(const cv::Mat& samples)
 
 std::shared_ptr<const UnarySource> encloseUnary(const Scene& scene, const Stroke& stroke)
 {
-    const std::string where = fmt::format("enclose stroke (line {})", stroke.line);
+    const std::string where = fmt::format("{}:{}: enclose stroke", stroke.source.empty() ? "strokes" : stroke.source, stroke.line);
     Intrinsics k = stroke.intrinsics;
     const RenderedView view = rayCast(scene, k, stroke.cameraToWorld);
 

@@ -1,6 +1,7 @@
 #include "vdbpaint/label/MeanFieldSolver.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
 #include "vdbpaint/label/internal/BandLeaf.h"
 #include "vdbpaint/label/internal/IsotropicStencil.h"
 #include "vdbpaint/label/internal/MeanFieldSchedule.h"
@@ -68,6 +69,27 @@ void checkParams(const MeanFieldParams& params, double voxel)
         throw InputError("mean-field weights must be >= 0");
     if (params.fastStencilSize < 6) throw InputError("fast stencil size must be >= 6");
     if (!(params.thetaSegment >= 0)) throw InputError("the segment term's weight must be >= 0");
+    if (!std::isfinite(params.thetaP + params.thetaA + params.thetaN + params.thetaBackground + params.thetaSegment +
+                       params.sigmaP + params.sigmaA + params.sigmaN + params.radius))
+        throw InputError("mean-field weights, widths and radius must be finite numbers");
+    if (!(params.confidence >= 0)) throw InputError("mean-field --confidence must be a number >= 0");
+}
+
+/// Refuses, before anything is allocated, a radius whose neighbourhood would not fit in memory:
+/// the whole ball of offsets is built (then sampled for the fast solver), each band voxel keeps
+/// one byte per stencil offset, and each leaf a table of the leaves within reach.
+void checkMemory(const MeanFieldParams& params, double voxel, const Scene& scene)
+{
+    const double reach = std::floor(params.radius / voxel);
+    const double ball = 4.0 / 3.0 * M_PI * reach * reach * reach;
+    const double stencil = params.method == MeanFieldMethod::Fast ? std::min(ball, double(params.fastStencilSize)) : ball;
+    const double reachLeaves = std::ceil(reach / kLeafDim);
+    const double cells = std::pow(2.0 * reachLeaves + 1.0, 3.0);
+    const double leaves = double(scene.sdf->tree().leafCount());
+    const double bytes = ball * 28.0 + stencil * 512.0 * 4.0 + double(scene.activeVoxelCount()) * stencil +
+                         leaves * cells * 4.0;
+    requireMemory(bytes, fmt::format("mean-field with a {} m radius ({:.0f} neighbours per voxel)", params.radius, stencil),
+                  "use a smaller --radius (the paper: 0.06) or the fast solver");
 }
 
 /// Per stencil offset, its index step in a padded Q block of padding @a padding (see PaddedQFill),
@@ -150,6 +172,7 @@ MeanFieldSolver::MeanFieldSolver(Scene& scene, const MeanFieldParams& params) : 
 {
     const double voxel = scene.voxelSize();
     checkParams(params, voxel);
+    checkMemory(params, voxel, scene);
     mStencil = internal::meanFieldStencil(params, voxel);
     mReachLeaves = (internal::ballReach(params, voxel) + kLeafDim - 1) / kLeafDim;
     for (const StencilOffset& o : mStencil) mPadding = std::max({mPadding, std::abs(o.dx), std::abs(o.dy), std::abs(o.dz)});

@@ -1,6 +1,7 @@
 #include "vdbpaint/label/StrokeFile.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/TextInput.h"
 
 #include <fmt/format.h>
 
@@ -68,8 +69,10 @@ void parseSize(const Line& line, const std::string& text, Intrinsics& k)
     const auto positive = [&](const std::string& s) {
         char* end = nullptr;
         const long v = std::strtol(s.c_str(), &end, 10);
-        if (s.empty() || end == s.c_str() || *end != '\0' || v <= 0 || v > 1 << 20)
+        if (s.empty() || end == s.c_str() || *end != '\0' || v <= 0)
             line.fail(fmt::format("image size '{}' is not WIDTHxHEIGHT (e.g. 640x480)", text));
+        if (v > kMaxEncloseImageSide)
+            line.fail(fmt::format("image size '{}' is too large: at most {} pixels a side", text, kMaxEncloseImageSide));
         return static_cast<int>(v);
     };
     if (x == std::string::npos) line.fail(fmt::format("image size '{}' is not WIDTHxHEIGHT (e.g. 640x480)", text));
@@ -137,6 +140,7 @@ Stroke parseSolve(const Line& line)
 std::vector<Stroke> parseStrokes(std::istream& in, const std::string& source, const ClassTable& classes,
                                  const std::filesystem::path& baseDir)
 {
+    skipByteOrderMark(in);
     std::vector<Stroke> strokes;
     std::string text;
     for (int number = 1; std::getline(in, text); ++number) {
@@ -154,6 +158,7 @@ std::vector<Stroke> parseStrokes(std::istream& in, const std::string& source, co
         else if (keyword == "solve") s = parseSolve(line);
         else line.fail(fmt::format("unknown stroke '{}' (known: paint, erase, enclose, solve)", keyword));
         s.line = number;
+        s.source = source;
         strokes.push_back(std::move(s));
     }
     if (in.bad()) throw InputError(fmt::format("{}: read error", source));

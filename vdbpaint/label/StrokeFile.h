@@ -23,6 +23,9 @@
 
 namespace vdbpaint {
 
+/// The largest enclose image side, pixels: the polygon is rasterised at the image's size.
+constexpr int kMaxEncloseImageSide = 16384;
+
 struct Stroke {
     enum class Kind { Paint, Erase, Enclose, Solve }; ///< Solve: a marker (replayStrokes, Labeling.h)
     Kind kind = Kind::Paint;
@@ -33,6 +36,7 @@ struct Stroke {
     Intrinsics intrinsics;                  ///< Enclose (with width and height)
     std::vector<Eigen::Vector2d> polygon;   ///< Enclose: pixels, >= 3 points
     int line = 0;                           ///< line number in its file, for messages
+    std::string source;                     ///< its file (or the name given to parseStrokes), for messages
 };
 
 /// Parses a strokes file. Every class id must be in @a classes and not 0 (0 means "no user label").

@@ -20,15 +20,13 @@ void writeImage(const std::filesystem::path& file, const cv::Mat& image)
 
 void writeDepth(const std::filesystem::path& file, const cv::Mat& depthMetres)
 {
-    const std::filesystem::path tmp = temporaryPathFor(file);
+    TemporaryFile tmp(file);
     try {
-        writeDepthExr(tmp, depthMetres);
+        writeDepthExr(tmp.path(), depthMetres);
     } catch (const std::exception& e) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
         throw InputError(fmt::format("{}: cannot write depth: {}", file.string(), e.what()));
     }
-    commitTemporary(tmp, file);
+    tmp.commit();
 }
 
 } // namespace vdbpaint

@@ -1,6 +1,7 @@
 #include "vdbpaint/scene/ClassTable.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/TextInput.h"
 #include "vdbpaint/core/Palette.h"
 
 #include <fmt/format.h>
@@ -46,6 +47,7 @@ void ClassTable::insert(ClassInfo info, const std::string& where)
 
 ClassTable ClassTable::parse(std::istream& in, const std::string& source)
 {
+    skipByteOrderMark(in);
     ClassTable table;
     std::vector<bool> seen(kMaxId + 1, false);
     std::string line;

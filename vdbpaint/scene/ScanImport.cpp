@@ -1,6 +1,7 @@
 #include "vdbpaint/scene/ScanImport.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
 #include "vdbpaint/scene/LabelVotes.h"
 
 #include <Eigen/Eigenvalues>
@@ -398,6 +399,54 @@ bool splatInto(const Splat& s, const openvdb::Coord& shift, float trunc, float r
     return any;
 }
 
+/// A sample reaches sqrt(trunc^2 + radius^2) voxels (@a trunc, @a radius in voxels) from a
+/// position up to half a voxel outside its leaf: that many leaves (rings) around it may get
+/// observations.
+int reachRings(float trunc, float radius)
+{
+    return int(std::ceil((std::sqrt(trunc * trunc + radius * radius) + 0.5f) / float(kLeafDim)));
+}
+
+/// The sorted, distinct keys of the leaves within @a rings of the leaves @a keys.
+std::vector<uint64_t> dilateLeafKeys(const std::vector<uint64_t>& keys, int rings)
+{
+    std::vector<uint64_t> targets;
+    targets.reserve(keys.size() * size_t((2 * rings + 1) * (2 * rings + 1) * (2 * rings + 1)));
+    for (const uint64_t key : keys) {
+        const openvdb::Coord l = leafOfKey(key);
+        for (int dx = -rings; dx <= rings; ++dx)
+            for (int dy = -rings; dy <= rings; ++dy)
+                for (int dz = -rings; dz <= rings; ++dz) targets.push_back(leafKey(l.offsetBy(dx, dy, dz)));
+    }
+    tbb::parallel_sort(targets.begin(), targets.end());
+    targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+    return targets;
+}
+
+/// Refuses, before the normals and the splatting, a scan whose band would not fit in memory:
+/// every leaf within reach of a vertex may get an sdf, weight and colour leaf (points spread
+/// over a kilometre at millimetre voxels would need terabytes).
+void checkImportMemory(const ScanData& scan, const ImportParams& params)
+{
+    const double inv = 1.0 / params.voxelSize;
+    std::vector<uint64_t> keys(scan.points.size());
+    for (size_t i = 0; i < keys.size(); ++i) {
+        const Eigen::Vector3d q = scan.points[i].cast<double>() * inv;
+        keys[i] = leafKey(openvdb::Coord(int(std::floor(q.x() + 0.5)) >> kLeafLog2, int(std::floor(q.y() + 0.5)) >> kLeafLog2,
+                                         int(std::floor(q.z() + 0.5)) >> kLeafLog2));
+    }
+    tbb::parallel_sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    const int rings = reachRings(float(params.truncation * inv), float(kSupportVoxels));
+    const double ringLeaves = std::pow(2.0 * rings + 1.0, 3.0);
+    const std::string advice = "use larger voxels (--voxel) or crop the scan";
+    const std::string what = fmt::format("importing at {} m voxels ({} leaves of 8^3 voxels hold points)", params.voxelSize, keys.size());
+    requireMemory(double(keys.size()) * ringLeaves * 8.0, what, advice);
+    const size_t leaves = dilateLeafKeys(keys, rings).size();
+    constexpr double kBytesPerLeaf = 512.0 * (4 + 4 + 12) + 3 * 200.0 + sizeof(LeafResult);
+    requireMemory(double(leaves) * kBytesPerLeaf, fmt::format("importing at {} m voxels ({} leaves)", params.voxelSize, leaves), advice);
+}
+
 /// Step 3 of the header: fills @a scene's sdf, weight and (with @a withColor) colour trees.
 void splatSamples(const std::vector<SurfaceSample>& samples, bool withColor, Scene& scene)
 {
@@ -436,19 +485,10 @@ void splatSamples(const std::vector<SurfaceSample>& samples, bool withColor, Sce
     }
     order = {};
 
-    // A sample reaches sqrt(trunc^2 + radius^2) voxels from a position up to half a voxel
-    // outside its leaf: that many leaves (rings) around it may get observations.
-    const int rings = int(std::ceil((std::sqrt(trunc * trunc + radius * radius) + 0.5f) / float(kLeafDim)));
-    std::vector<uint64_t> targets;
-    targets.reserve(sources.size() * size_t((2 * rings + 1) * (2 * rings + 1) * (2 * rings + 1)));
-    for (const SourceLeaf& s : sources) {
-        const openvdb::Coord l = leafOfKey(s.key);
-        for (int dx = -rings; dx <= rings; ++dx)
-            for (int dy = -rings; dy <= rings; ++dy)
-                for (int dz = -rings; dz <= rings; ++dz) targets.push_back(leafKey(l.offsetBy(dx, dy, dz)));
-    }
-    tbb::parallel_sort(targets.begin(), targets.end());
-    targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+    const int rings = reachRings(trunc, radius);
+    std::vector<uint64_t> sourceKeys(sources.size());
+    for (size_t i = 0; i < sources.size(); ++i) sourceKeys[i] = sources[i].key;
+    const std::vector<uint64_t> targets = dilateLeafKeys(sourceKeys, rings);
 
     std::vector<LeafResult> results(targets.size());
     const float background = float(scene.truncation());
@@ -521,7 +561,8 @@ void validate(const ScanData& scan, const ImportParams& p)
         throw InputError(fmt::format("truncation {} m is {:.3g} voxels; it must be 1 to 12 voxels of {} m (the weights of "
                                      "farther voxels fall below float precision)",
                                      p.truncation, voxels, p.voxelSize));
-    if (p.normalNeighbours < 3) throw InputError(fmt::format("normal neighbours ({}) must be at least 3", p.normalNeighbours));
+    if (p.normalNeighbours < 3 || p.normalNeighbours > kMaxNormalNeighbours)
+        throw InputError(fmt::format("normal neighbours ({}) must be 3 to {}", p.normalNeighbours, kMaxNormalNeighbours));
     if (p.viewpoint && !p.viewpoint->allFinite()) throw InputError("the viewpoint must be finite");
     const size_t n = scan.points.size();
     if (n == 0) throw InputError("the scan has no points");
@@ -560,6 +601,7 @@ Scene importScan(const ScanData& scan, const ImportParams& params)
     if (reach > limit)
         throw InputError(fmt::format("the scan reaches {:.1f} m from the origin; at {} m voxels the grid ends at {:.1f} m", reach,
                                      params.voxelSize, limit));
+    checkImportMemory(scan, params);
     const Eigen::Vector3f viewpoint = params.viewpoint ? params.viewpoint->cast<float>() : Eigen::Vector3f(0.5f * (lo + hi));
 
     const std::vector<Eigen::Vector3f> normals = vertexNormals(scan, viewpoint, params.normalNeighbours);

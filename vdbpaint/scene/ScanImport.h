@@ -56,8 +56,12 @@ struct ImportParams {
     double voxelSize = 0.02;     ///< voxel edge, metres (2 cm suits scans with points 1-3 cm apart)
     double truncation = 0.08;    ///< truncation, metres: 1 to 12 voxels (4 voxels by default)
     std::optional<Eigen::Vector3d> viewpoint; ///< metres; estimated normals face it (default: bounding box centre)
-    int normalNeighbours = 16;   ///< nearest vertices a PCA normal is estimated from (>= 3)
+    int normalNeighbours = 16;   ///< nearest vertices a PCA normal is estimated from (3 to kMaxNormalNeighbours)
 };
+
+/// More neighbours than this smooth a normal over far more than a patch, and cost minutes per
+/// scan (each of n points searches k neighbours).
+constexpr int kMaxNormalNeighbours = 1000;
 
 /// @throw InputError when the scan has no points, its attribute arrays differ in length from its
 /// points, a triangle refers to a missing vertex, the parameters are out of range, or the scan is

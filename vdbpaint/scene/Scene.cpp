@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/scene/VolumeCheck.h"
 
 #include <fmt/format.h>
 #include <openvdb/tools/ValueTransformer.h>
@@ -10,6 +11,7 @@
 #include <openvdb/io/Stream.h>
 
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -41,8 +43,10 @@ Scene::Scene(double voxelSize, double truncation)
     : mVoxelSize(voxelSize), mTruncation(truncation)
 {
     initializeOpenVdb();
-    if (!(voxelSize > 0) || !(truncation > 0))
+    if (!(voxelSize > 0) || !(truncation > 0) || !std::isfinite(voxelSize) || !std::isfinite(truncation))
         throw InputError(fmt::format("voxel size ({}) and truncation ({}) must be positive", voxelSize, truncation));
+    if (voxelSize < kMinVoxelSize || voxelSize > kMaxVoxelSize)
+        throw InputError(fmt::format("voxel size {} m is outside {}-{} m", voxelSize, kMinVoxelSize, kMaxVoxelSize));
     mTransform = openvdb::math::Transform::createLinearTransform(voxelSize);
     sdf = openvdb::FloatGrid::create(static_cast<float>(truncation));
     sdf->setName("sdf");
@@ -150,6 +154,7 @@ void Scene::save(const std::filesystem::path& file) const
     for (const auto& [name, member] : kLabelGrids)
         if (this->*member) grids.push_back(this->*member);
     if (labelQ) grids.push_back(labelQ);
+    meta.insertMeta("vdbpaint_checksum", openvdb::StringMetadata(volumeChecksum(grids)));
     writeVdbAtomically(file, grids, meta);
 }
 
@@ -157,6 +162,10 @@ Scene Scene::load(const std::filesystem::path& file)
 {
     openvdb::MetaMap::Ptr meta;
     openvdb::GridPtrVecPtr grids = readVdb(file, &meta);
+    if (const std::vector<std::string> problems = volumeProblems(*grids, *meta); !problems.empty())
+        throw InputError(fmt::format("{}: {}{}", file.string(), problems.front(),
+                                     problems.size() == 1 ? "" : fmt::format(" (and {} more problems: 'vdbpaint info --check {}' lists them)",
+                                                                             problems.size() - 1, file.string())));
     openvdb::FloatGrid::Ptr sdf, weight;
     openvdb::Vec3fGrid::Ptr color;
     std::map<std::string, openvdb::Int32Grid::Ptr> labelGrids;
@@ -168,13 +177,11 @@ Scene Scene::load(const std::filesystem::path& file)
         else if (auto int32 = openvdb::gridPtrCast<openvdb::Int32Grid>(g)) labelGrids[g->getName()] = int32;
         else if (g->getName() == "label_q") labelQ = openvdb::gridPtrCast<openvdb::Int64Grid>(g);
     }
-    if (!sdf) throw InputError(fmt::format("{}: not a vdbpaint scene (no float grid named 'sdf')", file.string()));
-    if (!sdf->transform().isLinear() || !sdf->hasUniformVoxels())
-        throw InputError(fmt::format("{}: grid 'sdf' must have a uniform linear transform", file.string()));
     const double voxel = sdf->voxelSize()[0];
     double trunc = sdf->background();
     if (auto m = meta->getMetadata<openvdb::DoubleMetadata>("vdbpaint_truncation")) trunc = m->value();
-    if (!(trunc > 0)) throw InputError(fmt::format("{}: grid 'sdf' has a non-positive background", file.string()));
+    if (!(trunc > 0) || !std::isfinite(trunc))
+        throw InputError(fmt::format("{}: metadata vdbpaint_truncation is {}, not a positive number", file.string(), trunc));
     Scene scene(voxel, trunc);
     scene.mTransform = sdf->transformPtr();
     scene.sdf = sdf;

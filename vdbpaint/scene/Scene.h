@@ -22,6 +22,11 @@
 
 namespace vdbpaint {
 
+/// Voxel sizes a Scene accepts, metres: below 0.1 mm OpenVDB's transforms lose precision (and no
+/// depth sensor resolves it); above 1 m there is no scene left to label.
+constexpr double kMinVoxelSize = 1e-4;
+constexpr double kMaxVoxelSize = 1.0;
+
 class Scene {
 public:
     /// @param voxelSize  voxel edge length, metres

@@ -1,7 +1,8 @@
 #include "vdbpaint/session/EventScript.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/session/PaintSession.h"
+#include "vdbpaint/core/TextInput.h"
+#include "vdbpaint/session/SessionMode.h"
 
 #include <fmt/format.h>
 
@@ -33,6 +34,7 @@ std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& s
 {
     using Kind = ScriptEvent::Kind;
     std::vector<ScriptEvent> events;
+    skipByteOrderMark(in);
     int lineNo = 0;
     for (std::string line; std::getline(in, line);) {
         ++lineNo;
@@ -45,6 +47,7 @@ std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& s
         for (std::string w; words >> w;) args.push_back(w);
         ScriptEvent e;
         e.line = lineNo;
+        e.source = source;
         const auto expect = [&](size_t n) {
             if (args.size() != n)
                 throw InputError(fmt::format("{}: '{}' takes {} value{}, got {}", where, keyword, n, n == 1 ? "" : "s", args.size()));
@@ -88,8 +91,9 @@ std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& s
             expect(1);
             e.kind = keyword == "radius" ? Kind::Radius : Kind::Wait;
             e.value = number(args[0], where);
-            if (e.kind == Kind::Radius ? !(e.value > 0) : e.value < 0)
-                throw InputError(fmt::format("{}: '{}' must be {}", where, keyword, e.kind == Kind::Radius ? "positive" : ">= 0"));
+            if (e.kind == Kind::Radius ? !(e.value > 0) : !(e.value >= 0 && e.value <= kMaxWaitMs))
+                throw InputError(fmt::format("{}: '{}' must be {}", where, keyword,
+                                             e.kind == Kind::Radius ? "positive" : fmt::format("0 to {:.0f} ms", kMaxWaitMs)));
         }
         else if (keyword == "screenshot" || keyword == "camera") {
             expect(1);

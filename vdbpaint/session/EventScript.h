@@ -35,7 +35,11 @@ struct ScriptEvent {
     double value = 0.0;                   ///< Radius (metres), Wait (ms)
     std::filesystem::path file;           ///< Screenshot, Camera (resolved against the file's folder)
     int line = 0;
+    std::string source;                   ///< the script's file, for messages
 };
+
+/// The longest `wait`, ms: an hour (a script is a test or a demo, not a timer).
+constexpr double kMaxWaitMs = 3.6e6;
 
 /// @param source names the input in errors ("<source>:<line>: <problem>").
 /// @throw InputError for an unknown event, a wrong number of values, a non-numeric or negative

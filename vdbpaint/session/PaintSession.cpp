@@ -27,23 +27,6 @@ double msSince(std::chrono::steady_clock::time_point start)
 
 } // namespace
 
-const char* modeName(SessionMode mode)
-{
-    switch (mode) {
-    case SessionMode::Annotate: return "annotate";
-    case SessionMode::Train: return "train";
-    case SessionMode::Predict: return "predict";
-    }
-    return "?";
-}
-
-SessionMode parseMode(const std::string& name)
-{
-    for (SessionMode m : {SessionMode::Annotate, SessionMode::Train, SessionMode::Predict})
-        if (name == modeName(m)) return m;
-    throw InputError(fmt::format("unknown mode '{}' (annotate, train or predict)", name));
-}
-
 PaintSession::PaintSession(Scene scene, const SessionParams& params)
     : mScene(std::move(scene)), mParams(params), mSolver(std::make_unique<MeanFieldSolver>(mScene, params.meanField))
 {

@@ -32,6 +32,7 @@
 #include "vdbpaint/learn/ForestPrediction.h"
 #include "vdbpaint/learn/SceneFrame.h"
 #include "vdbpaint/learn/TrainingSampler.h"
+#include "vdbpaint/session/SessionMode.h"
 
 #include <chrono>
 #include <filesystem>
@@ -43,12 +44,6 @@
 #include <vector>
 
 namespace vdbpaint {
-
-enum class SessionMode { Annotate, Train, Predict };
-/// "annotate", "train", "predict"
-const char* modeName(SessionMode mode);
-/// @throw InputError for another name.
-SessionMode parseMode(const std::string& name);
 
 struct SessionParams {
     MeanFieldParams meanField;

@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of fuzz/ (clang, ASan + UBSan) in build-fuzz/ and runs each on its
+# corpus for SECONDS (default 60), one after the other; prints per target the inputs it ran and
+# any finding (crash, sanitizer report, leak, timeout, out-of-memory), exits 1 after a finding.
+#   fuzz.sh [SECONDS] [TARGET...]      e.g. fuzz.sh 20 FuzzPlyFile FuzzSceneLoad
+# VDBPAINT_FUZZ_RUNS=N runs N inputs per target instead of SECONDS; VDBPAINT_FUZZ_BUILD_DIR
+# (default build-fuzz/). The working corpora grow in BUILD_DIR/corpus/<target>/, seeded from
+# fuzz/corpus/, samples/, the library's writers (vdbpaint-fuzz-seeds) and small cuts of
+# ../shared/data when it is there; findings go to BUILD_DIR/findings/.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+BUILD_DIR="${VDBPAINT_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
+SECONDS_PER_TARGET="${1:-60}"
+shift || true
+
+# Debian's clang 14; libFuzzer and the sanitizer runtimes are in libclang-rt-14-dev.
+install_missing_packages "${CLI_PACKAGES[@]}" clang libclang-rt-14-dev
+configure -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
+  -DVDBPAINT_FUZZ=ON -DVDBPAINT_BUILD_TESTS=OFF -DVDBPAINT_BUILD_BENCH=OFF -DVDBPAINT_BUILD_VIEWER=OFF
+cmake --build "$BUILD_DIR" -j "$JOBS" --target vdbpaint_fuzz >>"$BUILD_DIR.log" 2>&1 || build_failed
+
+TARGETS=("$@")
+if [ ${#TARGETS[@]} -eq 0 ]; then
+  for source in "$ROOT"/fuzz/Fuzz*.cpp; do TARGETS+=("$(basename "$source" .cpp)"); done
+fi
+
+# seed_corpora: the working corpora, from every seed source (existing entries are kept).
+seed_corpora() {
+  local corpus="$BUILD_DIR/corpus" data="${VDBPAINT_DATA:-$ROOT/../shared/data}"
+  for t in "${TARGETS[@]}"; do
+    mkdir -p "$corpus/$t"
+    [ -d "$ROOT/fuzz/corpus/$t" ] && cp "$ROOT/fuzz/corpus/$t"/* "$corpus/$t/"
+  done
+  "$BUILD_DIR/fuzz/vdbpaint-fuzz-seeds" "$corpus" >/dev/null
+  mkdir -p "$corpus"/{FuzzClassTable,FuzzEventScript,FuzzSceneJson,FuzzSevenScenes,FuzzRedwoodReader,FuzzPlyFile}
+  cp "$ROOT/samples/classes.txt" "$corpus/FuzzClassTable/"
+  cp "$ROOT/samples/viewer-demo.events" "$corpus/FuzzEventScript/"
+  cp "$ROOT/samples/room.json" "$corpus/FuzzSceneJson/"
+  [ -d "$data" ] || return 0
+  # Real files, cut to a few KB (never copied into the repository: see ../shared/data/README.md).
+  local kitchen="$data/7scenes-redkitchen" icl="$data/icl-livingroom1/trajectory.log" scannet="$data/scannet-rooms/scene0001_00.labels.ply"
+  [ -f "$kitchen/frame-000000.pose.txt" ] &&
+    { cat "$kitchen/frame-000000.pose.txt"; echo "----"; cat "$kitchen/camera-intrinsics.txt"; } >"$corpus/FuzzSevenScenes/redkitchen.txt"
+  [ -f "$icl" ] && head -n 15 "$icl" >"$corpus/FuzzRedwoodReader/icl-livingroom1.log"
+  [ -f "$data/formats/trajectory.log" ] && cp "$data/formats/trajectory.log" "$corpus/FuzzRedwoodReader/open3d.log"
+  if [ -f "$scannet" ]; then
+    # The header with a vertex count of 40, then 40 vertices of 19 bytes (x y z float, rgb, label, instance).
+    local header
+    header=$(grep -m 1 -abo end_header "$scannet" | cut -d: -f1)
+    { head -c $((header + 11)) "$scannet" | sed 's/^element vertex .*/element vertex 40/'
+      dd if="$scannet" bs=1 skip=$((header + 11)) count=$((40 * 19)) status=none; } >"$corpus/FuzzPlyFile/scannet-cut.ply"
+  fi
+}
+
+# executed LOG: the inputs libFuzzer reports having run.
+executed() { sed -n 's/^stat::number_of_executed_units: *//p' "$1" | tail -n 1; }
+
+seed_corpora
+mkdir -p "$BUILD_DIR/findings" "$BUILD_DIR/logs"
+limit=(-max_total_time="$SECONDS_PER_TARGET")
+[ -n "${VDBPAINT_FUZZ_RUNS:-}" ] && limit=(-runs="$VDBPAINT_FUZZ_RUNS")
+# The targets write each input to a file for the parsers that take a path: in memory (tmpfs) they
+# run about three times as many inputs.
+[ -w /dev/shm ] && export TMPDIR=/dev/shm
+export LSAN_OPTIONS="suppressions=$ROOT/tests/lsan.supp"
+export UBSAN_OPTIONS="print_stacktrace=1"
+findings=0
+for t in "${TARGETS[@]}"; do
+  log="$BUILD_DIR/logs/$t.log"
+  start=$(date +%s)
+  set +e
+  nice -n "${VDBPAINT_FUZZ_NICE:-10}" "$BUILD_DIR/fuzz/$t" "${limit[@]}" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+    -artifact_prefix="$BUILD_DIR/findings/$t-" "$BUILD_DIR/corpus/$t" </dev/null >"$log" 2>&1
+  rc=$?
+  set -e
+  runs=$(executed "$log")
+  line="$t: ${runs:-?} inputs in $(($(date +%s) - start)) s, corpus $(find "$BUILD_DIR/corpus/$t" -type f | wc -l) files"
+  if [ $rc -eq 0 ]; then
+    echo "$line, no finding"
+  else
+    findings=$((findings + 1))
+    artifact=$(sed -n 's/.*Test unit written to \(.*\)$/\1/p' "$log" | tail -n 1)
+    echo "$line, FINDING: $(grep -m 1 -E "ERROR|runtime error|==[0-9]+==|uncaught|deadly|timeout|out-of-memory" "$log")"
+    echo "  input: ${artifact:-none written}; log: $log"
+  fi
+done
+[ $findings -eq 0 ] || { echo "$findings of ${#TARGETS[@]} targets found a problem" >&2; exit 1; }
