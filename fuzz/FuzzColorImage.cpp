@@ -10,6 +10,13 @@
 using namespace vdbpaint;
 namespace fs = std::filesystem;
 
+extern "C" int LLVMFuzzerInitialize(int*, char***)
+{
+    fuzz::quietLogging();
+    fuzz::limitMemory();
+    return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
     const fs::path file = fuzz::writeScratch("color.jpg", fuzz::asText(data, size));

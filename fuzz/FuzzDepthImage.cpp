@@ -10,6 +10,13 @@
 using namespace vdbpaint;
 namespace fs = std::filesystem;
 
+extern "C" int LLVMFuzzerInitialize(int*, char***)
+{
+    fuzz::quietLogging();
+    fuzz::limitMemory();
+    return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
     const std::string_view bytes = fuzz::asText(data, size);

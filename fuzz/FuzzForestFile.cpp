@@ -26,6 +26,13 @@ uint64_t fnv1a64(const uint8_t* data, size_t n)
 }
 } // namespace
 
+extern "C" int LLVMFuzzerInitialize(int*, char***)
+{
+    fuzz::quietLogging();
+    fuzz::limitMemory();
+    return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
     std::string bytes(fuzz::asText(data, size));

@@ -7,6 +7,8 @@
 /// any other exception escapes to libFuzzer and is a finding, as are crashes, sanitizer reports,
 /// leaks, timeouts and allocations over the memory limit.
 
+#include "vdbpaint/core/MemoryBudget.h"
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
@@ -80,5 +82,9 @@ inline void writeTinyFrame(const fs::path& dir, const std::string& depth, const 
 
 /// Silences the library's warnings (readers warn about dropped frames): they would flood the log.
 inline void quietLogging() { spdlog::set_level(spdlog::level::off); }
+
+/// A memory budget of 1 GiB, half of fuzz.sh's -rss_limit_mb: what a parser sizes from its input
+/// must be refused by the library's own checks (requireMemory) before libFuzzer's limit is hit.
+inline void limitMemory() { setMemoryBudget(uint64_t(1) << 30); }
 
 } // namespace vdbpaint::fuzz

@@ -14,6 +14,7 @@ namespace fs = std::filesystem;
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
     fuzz::quietLogging();
+    fuzz::limitMemory();
     return 0;
 }
 

@@ -13,6 +13,7 @@ namespace fs = std::filesystem;
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
     fuzz::quietLogging();
+    fuzz::limitMemory();
     initializeOpenVdb();
     return 0;
 }

@@ -1,5 +1,6 @@
 // TemporaryFile: a signal during a write removes the temporary and keeps the previous file; the
 // temporaries of writers that are gone are removed by the next write of the same file.
+#include "../CliRunner.h"
 #include "../TestData.h"
 
 #include "vdbpaint/core/AtomicFile.h"
@@ -22,12 +23,6 @@ using namespace vdbpaint::test;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string readAll(const fs::path& file)
-{
-    std::ifstream in(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 std::vector<std::string> filesIn(const fs::path& dir)
 {
@@ -63,12 +58,14 @@ TEST(TemporaryFile, SignalDuringAWriteRemovesTheTemporaryAndKeepsTheFile)
     TempDir tmp;
     const fs::path file = tmp.path / "out.txt";
     writeFileAtomically(file, [](std::ostream& o) { o << "old"; });
+    // A test run in the background (nohup, a shell's &) inherits SIGINT and SIGHUP ignored.
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, SIG_DFL);
     for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
         SCOPED_TRACE(sig);
         // The child would die of the signal without the handler too: what the handler adds is
         // that no temporary is left.
         EXPECT_EXIT(raiseDuringWrite(file, sig), ::testing::KilledBySignal(sig), "");
-        EXPECT_EQ(readAll(file), "old");
+        EXPECT_EQ(readText(file), "old");
         EXPECT_EQ(filesIn(tmp.path), std::vector<std::string>{"out.txt"});
     }
 }
@@ -83,7 +80,7 @@ TEST(TemporaryFile, AWriteRemovesTheTemporariesOfGoneWritersOnly)
         std::ofstream(tmp.path / ("other.tmp-" + std::to_string(pid) + ".vdb")) << "stale";
     }
     writeFileAtomically(tmp.path / "scene.vdb", [](std::ostream& o) { o << "new"; });
-    EXPECT_EQ(readAll(tmp.path / "scene.vdb"), "new");
+    EXPECT_EQ(readText(tmp.path / "scene.vdb"), "new");
     std::vector<std::string> expected{"other.tmp-" + std::to_string(alive) + ".vdb", "other.tmp-" + std::to_string(gone) + ".vdb",
                                       "scene.tmp-" + std::to_string(alive) + ".vdb", "scene.vdb"};
     std::sort(expected.begin(), expected.end());
@@ -102,6 +99,6 @@ TEST(TemporaryFile, DestroyedUncommittedRemovesItsFile)
     TemporaryFile t(tmp.path / "b.txt");
     std::ofstream(t.path()) << "y";
     t.commit();
-    EXPECT_EQ(readAll(tmp.path / "b.txt"), "y");
+    EXPECT_EQ(readText(tmp.path / "b.txt"), "y");
     EXPECT_THROW(TemporaryFile(tmp.path / "missing" / "c.txt").commit(), InputError);
 }

@@ -1,6 +1,7 @@
 #include "../TestData.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
 #include "vdbpaint/learn/BackgroundTrainer.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/StreamingForest.h"
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <numeric>
@@ -457,6 +459,28 @@ void expectInputError(const fs::path& file, const std::string& problem)
     }
 }
 
+/// The bytes of a small trained forest saved as @a file.
+std::string savedForestBytes(const fs::path& file)
+{
+    Gaussians g(kSchema.dimension, 3, 1.f, 15);
+    saveForest(trainedForest(g), file);
+    return readAll(file);
+}
+
+/// @a bytes with the int32 at @a offset set to @a value and the trailing FNV-1a checksum redone:
+/// a file damaged where the checksum cannot tell.
+std::string withField(std::string bytes, size_t offset, int32_t value)
+{
+    std::memcpy(&bytes[offset], &value, 4);
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (size_t i = 0; i + 8 < bytes.size(); ++i) {
+        h ^= uint8_t(bytes[i]);
+        h *= 0x100000001b3ull;
+    }
+    std::memcpy(&bytes[bytes.size() - 8], &h, 8);
+    return bytes;
+}
+
 } // namespace
 
 TEST(ForestFile, RoundTripPredictsIdenticallyAndTrainsOnIdentically)
@@ -490,10 +514,7 @@ TEST(ForestFile, RoundTripPredictsIdenticallyAndTrainsOnIdentically)
 TEST(ForestFile, DamagedTruncatedOrForeignFilesThrowInputErrorNamingTheFile)
 {
     TempDir tmp;
-    Gaussians g(kSchema.dimension, 3, 1.f, 15);
-    const fs::path good = tmp.path / "good.vdbpf";
-    saveForest(trainedForest(g), good);
-    const std::string bytes = readAll(good);
+    const std::string bytes = savedForestBytes(tmp.path / "good.vdbpf");
     ASSERT_GT(bytes.size(), 1000u);
 
     const fs::path truncated = tmp.path / "truncated.vdbpf";
@@ -520,6 +541,23 @@ TEST(ForestFile, DamagedTruncatedOrForeignFilesThrowInputErrorNamingTheFile)
     expectInputError(foreign, "not a vdbpaint forest");
 
     expectInputError(tmp.path / "missing.vdbpf", "cannot open");
+}
+
+// Found by FuzzForestFile: sizes taken from the file's parameters, not its length, allocated
+// gigabytes before any check (a feature dimension of 2^29, a reservoir of 2^24 per leaf).
+TEST(ForestFile, SizesDeclaredByItsParametersAreCheckedBeforeAllocating)
+{
+    TempDir tmp;
+    const std::string bytes = savedForestBytes(tmp.path / "good.vdbpf");
+    // After the magic number (8) and the version (4): dimension, pairable, trees, maxDepth, reservoir.
+    const fs::path wide = tmp.path / "wide.vdbpf";
+    writeAll(wide, withField(bytes, 12, 1 << 29));
+    expectInputError(wide, "feature dimension outside 1..65536");
+    const fs::path deep = tmp.path / "reservoir.vdbpf";
+    writeAll(deep, withField(bytes, 28, 1 << 24));
+    setMemoryBudget(uint64_t(64) << 20);
+    expectInputError(deep, "reservoirs of 16777216 would need about");
+    setMemoryBudget(0);
 }
 
 // --- background training ---------------------------------------------------------------------------

@@ -10,7 +10,6 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <mutex>
 
 namespace vdbpaint {
 
@@ -39,21 +38,19 @@ extern "C" void removeTemporariesAndDie(int sig)
 }
 
 /// Installs the handler for the signals a user or a session manager ends a run with, where the
-/// program kept the default action (an own handler, or SIG_IGN under nohup, stays).
+/// program has the default action now (an own handler, or SIG_IGN under nohup, stays). Checked
+/// at every write, as the program may change an action between writes.
 void installSignalHandlers()
 {
-    static std::once_flag once;
-    std::call_once(once, [] {
-        for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
-            struct sigaction old {};
-            if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;
-            struct sigaction action {};
-            action.sa_handler = removeTemporariesAndDie;
-            sigemptyset(&action.sa_mask);
-            action.sa_flags = SA_RESETHAND | SA_NODEFER;
-            ::sigaction(sig, &action, nullptr);
-        }
-    });
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction old {};
+        if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;
+        struct sigaction action {};
+        action.sa_handler = removeTemporariesAndDie;
+        sigemptyset(&action.sa_mask);
+        action.sa_flags = SA_RESETHAND | SA_NODEFER;
+        ::sigaction(sig, &action, nullptr);
+    }
 }
 
 /// The slot now holding @a tmp (absolute, as the handler may run after a change of folder), or

@@ -1,6 +1,8 @@
 #include "vdbpaint/io/DepthImage.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
+#include "vdbpaint/io/internal/ImageHeader.h"
 #include "vdbpaint/io/internal/Readers.h"
 
 #include <ImfChannelList.h>
@@ -19,6 +21,7 @@
 #include <exception>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -28,7 +31,7 @@ namespace internal {
 
 namespace {
 
-constexpr int kMaxExrSide = 16384; ///< pixels; depth renders are a few thousand
+constexpr int kMaxImageSide = 16384; ///< pixels; sensors and renders give a few thousand
 
 bool endsWith(const std::string& s, std::string_view suffix)
 {
@@ -117,7 +120,7 @@ cv::Mat readExrDepth(const fs::path& file)
     if (!Imf::isOpenExrFile(path.c_str())) throw FrameError(fmt::format("{}: not an OpenEXR file", path));
     checkExrAttributeSizes(file);
     // A damaged data window could otherwise ask for any image size (OpenEXR checks it on open).
-    static const bool limited = (Imf::Header::setMaxImageSize(kMaxExrSide, kMaxExrSide), true);
+    static const bool limited = (Imf::Header::setMaxImageSize(kMaxImageSide, kMaxImageSide), true);
     (void)limited;
     cv::Mat depth;
     try {
@@ -171,6 +174,23 @@ void checkJpegIsComplete(const std::vector<uchar>& bytes, const fs::path& file)
     throw FrameError(fmt::format("{}: truncated JPEG (no end-of-image marker): the file is damaged", file.string()));
 }
 
+/// Refuses an image whose header declares more than kMaxImageSide pixels a side, or more pixels
+/// than the memory budget holds at 16 bytes each (the decoded image and its conversion).
+void checkDeclaredSize(const std::vector<uchar>& bytes, const fs::path& file)
+{
+    const std::optional<cv::Size> size = declaredImageSize(bytes);
+    if (!size) return;
+    if (size->width > kMaxImageSide || size->height > kMaxImageSide)
+        throw FrameError(fmt::format("{}: its header declares a {}x{} image, more than {} pixels a side: the file is damaged",
+                                     file.string(), size->width, size->height, kMaxImageSide));
+    try {
+        requireMemory(16.0 * size->width * size->height, fmt::format("a {}x{} image", size->width, size->height),
+                      "is the file damaged?");
+    } catch (const InputError& e) {
+        throw FrameError(fmt::format("{}: {}", file.string(), e.what()));
+    }
+}
+
 /// cv::imdecode of the file's bytes that reports failures as FrameError instead of an empty Mat
 /// or cv::Exception, and refuses a truncated JPEG.
 cv::Mat readImage(const fs::path& file, int flags)
@@ -179,6 +199,7 @@ cv::Mat readImage(const fs::path& file, int flags)
     if (!isFile(file)) throw FrameError(fmt::format("{}: no such file", path));
     const std::vector<uchar> bytes = readBytes(file);
     checkJpegIsComplete(bytes, file);
+    checkDeclaredSize(bytes, file);
     cv::Mat image;
     try {
         image = cv::imdecode(bytes, flags);

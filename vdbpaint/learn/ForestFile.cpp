@@ -2,9 +2,11 @@
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/MemoryBudget.h"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -24,6 +26,8 @@ constexpr char kMagic[8] = {'V', 'D', 'B', 'P', 'F', 'R', 'S', 'T'};
 constexpr uint32_t kVersion = 3;
 /// Version 2 files (no feature layout) are still read.
 constexpr uint32_t kOldestVersion = 2;
+/// The largest feature vector a file may declare (the VOP features have under a hundred).
+constexpr int32_t kMaxFeatureDimension = 1 << 16;
 
 uint64_t fnv1a64(const char* data, size_t n)
 {
@@ -172,6 +176,21 @@ void saveForest(const StreamingForest& forest, const std::filesystem::path& file
     writeFileAtomically(file, [&](std::ostream& out) { out.write(w.bytes.data(), std::streamsize(w.bytes.size())); });
 }
 
+namespace {
+
+/// Sizes taken from a file's parameters rather than its length (reservoirs, class tables) are
+/// refused up front when they would not fit in memory.
+void requireMemoryFor(const std::filesystem::path& file, double bytes, const std::string& what)
+{
+    try {
+        requireMemory(bytes, what, "is the forest file damaged?");
+    } catch (const InputError& e) {
+        throw InputError(fmt::format("{}: {}", file.string(), e.what()));
+    }
+}
+
+} // namespace
+
 StreamingForest loadForest(const std::filesystem::path& file)
 {
     std::ifstream in(file, std::ios::binary);
@@ -212,7 +231,10 @@ StreamingForest loadForest(const std::filesystem::path& file)
     p.reevaluateFraction = r.get<double>();
     p.leafPrior = r.get<double>();
     p.seed = r.get<uint64_t>();
+    r.check(s.dimension >= 1 && s.dimension <= kMaxFeatureDimension, "feature dimension outside 1..65536");
     r.check(p.trees <= (1 << 16) && p.reservoirSize <= (1 << 24), "implausible parameters");
+    requireMemoryFor(file, double(std::max(p.trees, 0)) * (double(p.reservoirSize) * 4 + 256) + double(p.reservoirSize) * 8,
+                     fmt::format("{} trees of reservoirs of {}", p.trees, p.reservoirSize));
     std::optional<StreamingForest> made;
     try {
         made.emplace(s, p);
@@ -276,6 +298,7 @@ StreamingForest loadForest(const std::filesystem::path& file)
         const uint32_t leaves = r.get<uint32_t>();
         r.check(leaves >= 1 && leaves <= nodes && leaves <= r.left() / 24, "leaf count exceeds the file");
         r.check(size_t(nodes) == 2 * size_t(leaves) - 1, "node and leaf counts do not form a binary tree");
+        requireMemoryFor(file, double(leaves) * (double(K) * 4 + double(C) * 8 + 64), fmt::format("a tree of {} leaves", leaves));
         t.leaves.resize(leaves);
         t.reservoir.assign(size_t(leaves) * K, 0);
         t.classCounts.assign(size_t(leaves) * C, 0);

@@ -3,6 +3,7 @@
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/scene/VolumeCheck.h"
+#include "vdbpaint/scene/internal/VdbLayout.h"
 
 #include <fmt/format.h>
 #include <openvdb/tools/ValueTransformer.h>
@@ -127,6 +128,7 @@ openvdb::GridPtrVecPtr readVdb(const std::filesystem::path& file, openvdb::MetaM
         if (!in || !(magic[0] == ' ' && magic[1] == 'B' && magic[2] == 'D' && magic[3] == 'V'))
             throw InputError(fmt::format("{}: not an OpenVDB file", file.string()));
     }
+    internal::checkVdbLengths(file);
     try {
         // A stream that throws at end of file: OpenVDB does not check its reads, so a truncated
         // file would otherwise hand it garbage lengths (a multi-gigabyte string, seen in tests).

@@ -1,0 +1,114 @@
+#include "vdbpaint/scene/internal/VdbLayout.h"
+
+#include "vdbpaint/core/Error.h"
+
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <fstream>
+#include <string>
+
+namespace vdbpaint::internal {
+
+namespace {
+
+/// Format versions (openvdb/version.h): per-grid compression flags from 222 on; the grid
+/// descriptors name an instance parent from 221 on.
+constexpr uint32_t kPerGridCompression = 222;
+
+/// Reads little-endian fields, each checked against the file's size.
+class LengthReader {
+public:
+    explicit LengthReader(const std::filesystem::path& file) : mFile(file), mIn(file, std::ios::binary)
+    {
+        mSize = std::filesystem::file_size(file);
+    }
+    template <typename T> T get()
+    {
+        T value{};
+        need(sizeof(T), "field");
+        mIn.read(reinterpret_cast<char*>(&value), sizeof(T));
+        if (!mIn) fail("unreadable field");
+        mPos += sizeof(T);
+        return value;
+    }
+    void skip(uint64_t bytes, const char* what)
+    {
+        need(bytes, what);
+        seek(mPos + bytes);
+    }
+    void seek(uint64_t pos)
+    {
+        if (pos > mSize) fail("offset past the end");
+        mIn.seekg(std::streamoff(pos));
+        mPos = pos;
+    }
+    /// A length-prefixed string (names, type names).
+    void skipString(const char* what) { skip(get<uint32_t>(), what); }
+    /// A MetaMap: a count, then per entry a name, a type name and a sized value.
+    void skipMetaMap()
+    {
+        const uint32_t count = get<uint32_t>();
+        if (count > (mSize - mPos) / 12) fail("metadata count");
+        for (uint32_t i = 0; i < count; ++i) {
+            skipString("metadata name");
+            skipString("metadata type");
+            skip(get<uint32_t>(), "metadata value");
+        }
+    }
+    uint64_t pos() const { return mPos; }
+    [[noreturn]] void fail(const std::string& what) const
+    {
+        throw InputError(fmt::format("{}: damaged VDB file ({} at byte {} runs past the end of the file)", mFile.string(), what, mPos));
+    }
+
+private:
+    void need(uint64_t bytes, const char* what) const
+    {
+        if (bytes > mSize - mPos) fail(what);
+    }
+    std::filesystem::path mFile;
+    std::ifstream mIn;
+    uint64_t mSize = 0, mPos = 0;
+};
+
+/// Each grid: its descriptor (names, then the offsets of the grid and of the next descriptor),
+/// and at the grid's offset its compression flags, metadata and transform type.
+void checkGrids(LengthReader& r, uint32_t version)
+{
+    const int32_t grids = r.get<int32_t>();
+    if (grids < 0) r.fail("grid count");
+    for (int32_t g = 0; g < grids; ++g) {
+        r.skipString("grid name");
+        r.skipString("grid type");
+        r.skipString("instance parent name");
+        const int64_t gridPos = r.get<int64_t>();
+        r.get<int64_t>(); // the buffers' offset
+        const int64_t endPos = r.get<int64_t>();
+        if (gridPos < int64_t(r.pos()) || endPos < gridPos) r.fail("grid offset");
+        r.seek(uint64_t(gridPos));
+        if (version >= kPerGridCompression) r.get<uint32_t>();
+        r.skipMetaMap();
+        r.skipString("transform type");
+        r.seek(uint64_t(endPos));
+    }
+}
+
+} // namespace
+
+void checkVdbLengths(const std::filesystem::path& file)
+{
+    LengthReader r(file);
+    r.get<uint64_t>(); // magic number, checked by the caller
+    const uint32_t version = r.get<uint32_t>();
+    if (version < 212) return; // no library version, no grid-offset flag: too old to walk
+    r.get<uint32_t>();         // library major
+    r.get<uint32_t>();         // and minor version
+    const bool hasGridOffsets = r.get<char>() != 0;
+    if (version < kPerGridCompression) return;
+    r.skip(36, "UUID");
+    r.skipMetaMap();
+    if (hasGridOffsets) checkGrids(r, version);
+}
+
+} // namespace vdbpaint::internal
