@@ -41,7 +41,10 @@ if(VDBPAINT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "VDBPAINT_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Invalid bool and enum loads stay recoverable: OpenVDB's headers read them straight from the
+  # file, and fuzz/ubsan.supp suppresses those (fuzz.sh halts on every other report).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -fsanitize-recover=bool,enum)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

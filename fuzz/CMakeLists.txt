@@ -4,7 +4,7 @@
 # The targets link a library of the parsers' folders and files only, not the whole of vdbpaint:
 # it compiles in a third of the time (docs/performance.md#fuzzing). A parser that comes to depend
 # on another file shows here as an undefined reference; add the file.
-file(GLOB VDBPAINT_PARSER_SOURCES CONFIGURE_DEPENDS
+file(GLOB_RECURSE VDBPAINT_PARSER_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/vdbpaint/core/*.cpp
   ${PROJECT_SOURCE_DIR}/vdbpaint/io/*.cpp
   ${PROJECT_SOURCE_DIR}/vdbpaint/scene/*.cpp

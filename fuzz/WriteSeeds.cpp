@@ -1,7 +1,7 @@
 /// @file WriteSeeds.cpp
 /// @brief `vdbpaint-fuzz-seeds DIR`: writes the binary seed inputs into DIR/<target>/ with the
 /// library's own writers, so the seeds follow the formats as they change and the repository
-/// holds no binary files: scenes (blosc, zip, uncompressed), a forest payload, binary PLYs and
+/// holds no binary files: scenes (blosc, zip), a forest payload, binary PLYs and
 /// depth, label and colour images.
 
 #include "vdbpaint/core/Error.h"
@@ -32,7 +32,7 @@ std::string readAll(const fs::path& file)
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-/// A scene of a few voxels with every grid a vdbpaint scene may hold, in three compressions.
+/// A scene of a few voxels with every grid a vdbpaint scene may hold, in two compressions.
 void writeScenes(const fs::path& dir)
 {
     Scene scene(0.05, 0.2);
@@ -55,7 +55,9 @@ void writeScenes(const fs::path& dir)
     scene.save(dir / "scene-blosc.vdb");
     openvdb::MetaMap::Ptr meta;
     const openvdb::GridPtrVecPtr grids = readVdb(dir / "scene-blosc.vdb", &meta);
-    for (const char* compression : {"zip", "none"})
+    // No uncompressed seed: its 2.6 MB would set libFuzzer's input size limit, and every input
+    // would cost that much to write and read.
+    for (const char* compression : {"zip"})
         writeVdbAtomically(dir / (std::string("scene-") + compression + ".vdb"), *grids, *meta, compression);
 }
 

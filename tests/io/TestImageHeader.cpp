@@ -9,6 +9,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -69,4 +70,42 @@ TEST(ImageHeader, AHugeDeclaredSizeIsRefusedBeforeDecoding)
     const std::string budget = messageOf<FrameError>([&] { readLabelImage(tmp.path / "d.png"); });
     setMemoryBudget(0);
     EXPECT_PRED2(contains, budget, (tmp.path / "d.png").string() + ": a 12292x12291 image would need about");
+}
+
+// Found by FuzzDepthImage: through OpenCV's decoder (label images), an OpenEXR attribute that
+// claims more bytes than the file has was allocated before being read.
+TEST(ImageHeader, AnExrAttributeLargerThanTheFileIsRefusedOnEveryDecodingPath)
+{
+    TempDir tmp;
+    writeDepthExr(tmp.path / "d.exr", cv::Mat(3, 4, CV_32FC1, cv::Scalar(1.5f)));
+    std::vector<uchar> exr = fileBytes(tmp.path / "d.exr");
+    // After the magic number and version (8 bytes), "channels\0chlist\0" and its int32 size.
+    ASSERT_EQ(std::string(exr.begin() + 8, exr.begin() + 16), "channels");
+    const int32_t huge = 0x7fffffff;
+    std::memcpy(&exr[24], &huge, 4);
+    writeBytes(tmp.path / "labels.png", exr);
+    const std::string msg = messageOf<FrameError>([&] { readLabelImage(tmp.path / "labels.png"); });
+    EXPECT_PRED2(contains, msg, (tmp.path / "labels.png").string() + ": damaged OpenEXR header: attribute 'channels'");
+}
+
+// Found by FuzzDepthImage: OpenEXR reads a channel list until its empty name, whatever the
+// attribute's size, so a list longer than its size shifted every later field (and the next
+// "size" asked for gigabytes). The parts must end where the attribute does.
+TEST(ImageHeader, AnExrChannelListLongerThanItsAttributeIsRefused)
+{
+    TempDir tmp;
+    writeDepthExr(tmp.path / "d.exr", cv::Mat(3, 4, CV_32FC1, cv::Scalar(1.5f)));
+    std::vector<uchar> exr = fileBytes(tmp.path / "d.exr");
+    int32_t size = 0;
+    std::memcpy(&size, &exr[24], 4);
+    size -= 2;
+    std::memcpy(&exr[24], &size, 4);
+    for (const char* name : {"d.exr", "labels.png"}) {
+        writeBytes(tmp.path / name, exr);
+        const std::string msg = messageOf<FrameError>([&] {
+            if (std::string(name) == "d.exr") readDepthImage(tmp.path / name, 1000.0);
+            else readLabelImage(tmp.path / name);
+        });
+        EXPECT_PRED2(contains, msg, (tmp.path / name).string() + ": damaged OpenEXR header: attribute 'channels': ");
+    }
 }

@@ -234,6 +234,9 @@ TEST(SyntheticScene, BadDescriptionsNameTheFileAndPrimitive)
 {
     EXPECT_NE(inputErrorOf([] { SyntheticScene::fromJson("{\"classes\": [", "bad.json"); }).find("bad.json: invalid JSON"),
               std::string::npos);
+    // Found by FuzzSceneJson: a number too large for a double escaped as nlohmann's out_of_range.
+    EXPECT_NE(inputErrorOf([] { SyntheticScene::fromJson("{\"x\": 7E777777}", "big.json"); }).find("big.json: invalid JSON"),
+              std::string::npos);
     const std::string ok = R"({"type": "sphere", "center": [0, 0, 3], "radius": 0.5, "class": 2, "instance": 4, "color": [1, 2, 3]})";
     const std::string unknown =
         inputErrorOf([&] { SyntheticScene::fromJson(sceneJson(ok + ", " + ok + R"(, {"type": "cone"})"), "room2.json"); });

@@ -24,6 +24,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace vdbpaint {
 
@@ -81,9 +82,60 @@ std::string channelNames(const Imf::ChannelList& channels)
     return out.empty() ? "none" : out;
 }
 
-/// OpenEXR allocates each header attribute at the size the file states before reading it, so a
-/// few hundred damaged bytes could ask for gigabytes (found by fuzz/FuzzDepthImage): every
-/// attribute must fit in what is left of the file.
+/// The size an attribute of @a type must have for OpenEXR to read exactly its bytes: it reads
+/// fixed-size types whole whatever the stated size, so a mismatch would shift every later field.
+/// 0 for types read by their size (string, opaque) or checked by exrValueProblem.
+int exrFixedSize(const std::string& type)
+{
+    static const std::pair<const char*, int> kSizes[] = {
+        {"box2i", 16}, {"box2f", 16}, {"compression", 1}, {"lineOrder", 1}, {"envmap", 1}, {"deepImageState", 1},
+        {"float", 4},  {"int", 4},    {"double", 8},      {"v2i", 8},       {"v2f", 8},    {"v2d", 16},
+        {"v3i", 12},   {"v3f", 12},   {"v3d", 24},        {"m33f", 36},     {"m33d", 72},  {"m44f", 64},
+        {"m44d", 128}, {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8}, {"rational", 8}, {"tiledesc", 9}};
+    for (const auto& [name, size] : kSizes)
+        if (type == name) return size;
+    return 0;
+}
+
+uint32_t exrLittleEndian(const std::string& v, size_t at)
+{
+    uint32_t x = 0;
+    for (int i = 3; i >= 0; --i) x = (x << 8) | uint8_t(v[at + size_t(i)]);
+    return x;
+}
+
+/// What is wrong with the value @a v of an attribute of @a type whose parts OpenEXR sizes from
+/// inside it (channel lists, previews, string vectors), or "" when they fit exactly.
+std::string exrValueProblem(const std::string& type, const std::string& v)
+{
+    if (type == "chlist") { // per channel: name\0, 16 bytes; then \0
+        size_t at = 0;
+        while (at < v.size() && v[at] != '\0') {
+            const size_t end = v.find('\0', at);
+            if (end == std::string::npos || end - at > 255 || end + 17 > v.size()) return "a channel runs past the list";
+            at = end + 17;
+        }
+        return at + 1 == v.size() ? "" : "the channel list does not end where its size says";
+    }
+    if (type == "preview") { // width, height, then 4 bytes a pixel
+        if (v.size() < 8) return "a preview without its size";
+        const uint64_t bytes = 8 + 4 * uint64_t(exrLittleEndian(v, 0)) * exrLittleEndian(v, 4);
+        return bytes == v.size() ? "" : "the preview's pixels do not fill its size";
+    }
+    if (type == "stringvector") { // per string: int32 length, bytes
+        for (size_t at = 0; at < v.size();) {
+            if (at + 4 > v.size() || exrLittleEndian(v, at) > v.size() - at - 4) return "a string runs past the vector";
+            at += 4 + exrLittleEndian(v, at);
+        }
+    }
+    const int fixed = exrFixedSize(type);
+    return fixed == 0 || size_t(fixed) == v.size() ? "" : fmt::format("a {} must have {} bytes", type, fixed);
+}
+
+/// OpenEXR allocates each header attribute at the size the file states before reading it, and
+/// some parts at sizes stated inside the value, so a few hundred damaged bytes could ask for
+/// gigabytes (found by fuzz/FuzzDepthImage): every attribute must fit in what is left of the file
+/// and its parts in the attribute.
 void checkExrAttributeSizes(const fs::path& file)
 {
     const std::string path = file.string();
@@ -109,19 +161,29 @@ void checkExrAttributeSizes(const fs::path& file)
         if (size < 0 || uintmax_t(size) > left)
             throw FrameError(fmt::format("{}: damaged OpenEXR header: attribute '{}' claims {} bytes, the file has {} left",
                                          path, name.substr(0, 40), size, left));
-        in.seekg(size, std::ios::cur);
+        std::string value(size_t(size), '\0');
+        in.read(value.data(), size);
+        const std::string problem = exrValueProblem(type, value);
+        if (!problem.empty())
+            throw FrameError(fmt::format("{}: damaged OpenEXR header: attribute '{}': {}", path, name.substr(0, 40), problem));
     }
     throw FrameError(fmt::format("{}: damaged OpenEXR header: the file ends inside it", path));
+}
+
+/// What OpenEXR must not be given, by our reader or OpenCV's: attributes larger than the file,
+/// data windows larger than kMaxImageSide a side (OpenEXR checks that on open).
+void checkExrHeader(const fs::path& file)
+{
+    checkExrAttributeSizes(file);
+    static const bool limited = (Imf::Header::setMaxImageSize(kMaxImageSide, kMaxImageSide), true);
+    (void)limited;
 }
 
 cv::Mat readExrDepth(const fs::path& file)
 {
     const std::string path = file.string();
     if (!Imf::isOpenExrFile(path.c_str())) throw FrameError(fmt::format("{}: not an OpenEXR file", path));
-    checkExrAttributeSizes(file);
-    // A damaged data window could otherwise ask for any image size (OpenEXR checks it on open).
-    static const bool limited = (Imf::Header::setMaxImageSize(kMaxImageSide, kMaxImageSide), true);
-    (void)limited;
+    checkExrHeader(file);
     cv::Mat depth;
     try {
         Imf::InputFile in(path.c_str());
@@ -199,6 +261,7 @@ cv::Mat readImage(const fs::path& file, int flags)
     if (!isFile(file)) throw FrameError(fmt::format("{}: no such file", path));
     const std::vector<uchar> bytes = readBytes(file);
     checkJpegIsComplete(bytes, file);
+    if (bytes.size() >= 4 && std::memcmp(bytes.data(), "\x76\x2f\x31\x01", 4) == 0) checkExrHeader(file);
     checkDeclaredSize(bytes, file);
     cv::Mat image;
     try {

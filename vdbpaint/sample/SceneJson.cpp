@@ -253,7 +253,7 @@ std::shared_ptr<const SceneData> parseSceneJson(const std::string& text, const s
     json root;
     try {
         root = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) { // parse_error, and out_of_range for a number that overflows
         throw InputError(fmt::format("{}: invalid JSON: {}", what, e.what()));
     }
     if (!root.is_object()) throw InputError(fmt::format("{}: a scene description must be a JSON object", what));
