@@ -374,8 +374,10 @@ void Viewer::startPendingView(const Intrinsics& k)
 {
     const Pose p = viewPose();
     const auto start = Clock::now();
-    mPendingView = std::async(std::launch::async, [this, k, p, range = rayRange(p), start] {
-        auto view = std::make_unique<SurfaceView>(mSession->scene(), k, p, 1, range, false);
+    // A copy of the scene that shares its grids (fusion, their only writer, waits for this
+    // worker) but not the class table, which Ctrl+N extends meanwhile (found by ThreadSanitizer).
+    mPendingView = std::async(std::launch::async, [this, k, p, range = rayRange(p), start, scene = mSession->scene()] {
+        auto view = std::make_unique<SurfaceView>(scene, k, p, 1, range, false);
         const double ms = msSince(start);
         mNsPerRay = 1e6 * ms / std::max(1.0, double(k.width) * k.height);
         return view;

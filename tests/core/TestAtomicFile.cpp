@@ -55,6 +55,11 @@ void raiseDuringWrite(const fs::path& file, int sig)
 
 TEST(TemporaryFile, SignalDuringAWriteRemovesTheTemporaryAndKeepsTheFile)
 {
+#if defined(__SANITIZE_THREAD__)
+    // ThreadSanitizer delivers a raise()d signal only after the write has finished; signals from
+    // another process (Kill.SignalsDuringTheWriteRemoveTheTemporary) it delivers in time.
+    GTEST_SKIP() << "raise() is deferred under ThreadSanitizer";
+#endif
     TempDir tmp;
     const fs::path file = tmp.path / "out.txt";
     writeFileAtomically(file, [](std::ostream& o) { o << "old"; });

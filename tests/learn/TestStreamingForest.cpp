@@ -544,7 +544,8 @@ TEST(ForestFile, DamagedTruncatedOrForeignFilesThrowInputErrorNamingTheFile)
 }
 
 // Found by FuzzForestFile: sizes taken from the file's parameters, not its length, allocated
-// gigabytes before any check (a feature dimension of 2^29, a reservoir of 2^24 per leaf).
+// gigabytes or seconds before any check (a feature dimension of 2^29, 60000 trees, a reservoir
+// of 2^24 per leaf).
 TEST(ForestFile, SizesDeclaredByItsParametersAreCheckedBeforeAllocating)
 {
     TempDir tmp;
@@ -553,6 +554,9 @@ TEST(ForestFile, SizesDeclaredByItsParametersAreCheckedBeforeAllocating)
     const fs::path wide = tmp.path / "wide.vdbpf";
     writeAll(wide, withField(bytes, 12, 1 << 29));
     expectInputError(wide, "feature dimension outside 1..65536");
+    const fs::path many = tmp.path / "trees.vdbpf";
+    writeAll(many, withField(bytes, 20, 60000));
+    expectInputError(many, "tree count exceeds the file");
     const fs::path deep = tmp.path / "reservoir.vdbpf";
     writeAll(deep, withField(bytes, 28, 1 << 24));
     setMemoryBudget(uint64_t(64) << 20);

@@ -32,8 +32,13 @@ extern "C" void removeTemporariesAndDie(int sig)
         int live = kLive;
         if (slot.state.compare_exchange_strong(live, kBusy)) ::unlink(slot.path);
     }
-    // SA_RESETHAND restored the default action and SA_NODEFER lets it act now: the process dies of
-    // the signal, so the shell sees 128 + sig.
+    // Back to the default action (set here rather than by SA_RESETHAND, which ThreadSanitizer's
+    // signal emulation ignores), then, with SA_NODEFER, the process dies of the signal at once:
+    // the shell sees 128 + sig.
+    struct sigaction fallback {};
+    fallback.sa_handler = SIG_DFL;
+    sigemptyset(&fallback.sa_mask);
+    ::sigaction(sig, &fallback, nullptr);
     ::raise(sig);
 }
 
@@ -48,7 +53,7 @@ void installSignalHandlers()
         struct sigaction action {};
         action.sa_handler = removeTemporariesAndDie;
         sigemptyset(&action.sa_mask);
-        action.sa_flags = SA_RESETHAND | SA_NODEFER;
+        action.sa_flags = SA_NODEFER;
         ::sigaction(sig, &action, nullptr);
     }
 }

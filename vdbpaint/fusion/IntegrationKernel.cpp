@@ -187,7 +187,8 @@ __attribute__((always_inline)) inline size_t integrateLeafWith(const LeafSet& le
 } // namespace
 
 // Two builds where GCC targets x86-64: AVX2 + FMA (x86-64-v3) and the baseline.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+// Not under ThreadSanitizer: the load-time resolvers would run instrumented before its runtime.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
 #define VDBPAINT_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define VDBPAINT_CPU_CLONES

@@ -28,6 +28,8 @@ constexpr uint32_t kVersion = 3;
 constexpr uint32_t kOldestVersion = 2;
 /// The largest feature vector a file may declare (the VOP features have under a hundred).
 constexpr int32_t kMaxFeatureDimension = 1 << 16;
+/// The fewest bytes a tree takes in a file: state length, node count, a node, leaf count, a leaf.
+constexpr size_t kMinTreeBytes = 4 + 4 + 17 + 4 + 24;
 
 uint64_t fnv1a64(const char* data, size_t n)
 {
@@ -233,6 +235,9 @@ StreamingForest loadForest(const std::filesystem::path& file)
     p.seed = r.get<uint64_t>();
     r.check(s.dimension >= 1 && s.dimension <= kMaxFeatureDimension, "feature dimension outside 1..65536");
     r.check(p.trees <= (1 << 16) && p.reservoirSize <= (1 << 24), "implausible parameters");
+    // Each tree takes at least its random state, a node and a leaf (over 50 bytes): a damaged
+    // count would otherwise cost seconds of seeding before the file runs out.
+    r.check(size_t(std::max(p.trees, 0)) <= r.left() / kMinTreeBytes, "tree count exceeds the file");
     requireMemoryFor(file, double(std::max(p.trees, 0)) * (double(p.reservoirSize) * 4 + 256) + double(p.reservoirSize) * 8,
                      fmt::format("{} trees of reservoirs of {}", p.trees, p.reservoirSize));
     std::optional<StreamingForest> made;

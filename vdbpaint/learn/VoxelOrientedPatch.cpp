@@ -20,7 +20,8 @@
 // The loop-heavy functions are compiled twice, for AVX2 and for the baseline x86-64 (SSE2),
 // and picked at load time (GCC function multi-versioning). Without FMA in either: both give the
 // same floats, bit for bit.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+// Not under ThreadSanitizer: the load-time resolvers would run instrumented before its runtime.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_THREAD__)
 #define VDBPAINT_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define VDBPAINT_SIMD_CLONES
