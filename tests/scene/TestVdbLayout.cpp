@@ -78,3 +78,16 @@ TEST(VdbLayout, AHugeLengthInFileOrGridMetadataIsRefusedNamingTheFile)
         EXPECT_NE(msg.find("runs past the end of the file"), std::string::npos) << msg;
     }
 }
+
+// Found by FuzzSceneLoad: a damaged format version (212) changes the header's layout, and the
+// file metadata read at the new offsets asked OpenVDB for a 1 GB string.
+TEST(VdbLayout, AnOlderFormatVersionIsWalkedWithItsOwnHeader)
+{
+    TempDir tmp;
+    smallScene().save(tmp.path / "s.vdb");
+    std::string bytes = readText(tmp.path / "s.vdb");
+    const uint32_t version = 212;
+    std::memcpy(&bytes[8], &version, 4);
+    const std::string msg = loadError(tmp.path / "old.vdb", bytes);
+    EXPECT_EQ(msg.rfind((tmp.path / "old.vdb").string() + ": damaged VDB file (", 0), 0u) << msg;
+}

@@ -12,9 +12,11 @@ namespace vdbpaint::internal {
 
 namespace {
 
-/// Format versions (openvdb/version.h): per-grid compression flags from 222 on; the grid
-/// descriptors name an instance parent from 221 on.
-constexpr uint32_t kPerGridCompression = 222;
+/// Format versions (openvdb/version.h) at which the header gained its parts: the library
+/// version, the grid-offset flag, a file-wide compression flag (until per-grid flags), the UUID
+/// as text; the grid descriptors name an instance parent from 221 on.
+constexpr uint32_t kLibraryVersion = 211, kGridOffsets = 212, kTextUuid = 218, kSelectiveCompression = 220,
+                   kPerGridCompression = 222;
 
 /// Reads little-endian fields, each checked against the file's size.
 class LengthReader {
@@ -74,7 +76,7 @@ private:
 
 /// Each grid: its descriptor (names, then the offsets of the grid and of the next descriptor),
 /// and at the grid's offset its compression flags, metadata and transform type.
-void checkGrids(LengthReader& r, uint32_t version)
+void checkGrids(LengthReader& r)
 {
     const int32_t grids = r.get<int32_t>();
     if (grids < 0) r.fail("grid count");
@@ -87,7 +89,7 @@ void checkGrids(LengthReader& r, uint32_t version)
         const int64_t endPos = r.get<int64_t>();
         if (gridPos < int64_t(r.pos()) || endPos < gridPos) r.fail("grid offset");
         r.seek(uint64_t(gridPos));
-        if (version >= kPerGridCompression) r.get<uint32_t>();
+        r.get<uint32_t>(); // compression flags
         r.skipMetaMap();
         r.skipString("transform type");
         r.seek(uint64_t(endPos));
@@ -101,14 +103,12 @@ void checkVdbLengths(const std::filesystem::path& file)
     LengthReader r(file);
     r.get<uint64_t>(); // magic number, checked by the caller
     const uint32_t version = r.get<uint32_t>();
-    if (version < 212) return; // no library version, no grid-offset flag: too old to walk
-    r.get<uint32_t>();         // library major
-    r.get<uint32_t>();         // and minor version
-    const bool hasGridOffsets = r.get<char>() != 0;
-    if (version < kPerGridCompression) return;
-    r.skip(36, "UUID");
+    if (version >= kLibraryVersion) r.skip(8, "library version");
+    const bool hasGridOffsets = version >= kGridOffsets && r.get<char>() != 0;
+    if (version >= kSelectiveCompression && version < kPerGridCompression) r.skip(1, "compression flag");
+    r.skip(version >= kTextUuid ? 36 : 16, "UUID");
     r.skipMetaMap();
-    if (hasGridOffsets) checkGrids(r, version);
+    if (hasGridOffsets && version >= kPerGridCompression) checkGrids(r);
 }
 
 } // namespace vdbpaint::internal

@@ -14,7 +14,7 @@ namespace vdbpaint::internal {
 
 /// @throw InputError "FILE: damaged VDB file (... at byte N)" when a length field runs past the
 /// end. Files older than format version 222, or written without grid offsets, have their header
-/// and file metadata checked only.
+/// and file metadata checked only: their grids cannot be found without reading them.
 void checkVdbLengths(const std::filesystem::path& file);
 
 } // namespace vdbpaint::internal
