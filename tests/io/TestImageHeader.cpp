@@ -109,3 +109,20 @@ TEST(ImageHeader, AnExrChannelListLongerThanItsAttributeIsRefused)
         EXPECT_PRED2(contains, msg, (tmp.path / name).string() + ": damaged OpenEXR header: attribute 'channels': ");
     }
 }
+
+// Found by FuzzColorImage: bytes with "DICM" at offset 128 went to OpenCV's DICOM decoder, whose
+// library asserts (the process aborts) on damaged input. Frames are PNG, JPEG, EXR, TIFF, BMP or
+// PNM; anything else, or anything DICOM-like, is a frame error.
+TEST(ImageHeader, OnlyFrameFormatsReachTheDecoders)
+{
+    TempDir tmp;
+    std::vector<uchar> png = encoded(".png", cv::Mat(40, 40, CV_8UC3, cv::Scalar(1, 2, 3)));
+    ASSERT_GT(png.size(), 132u);
+    std::memcpy(&png[128], "DICM", 4);
+    writeBytes(tmp.path / "dicom.png", png);
+    writeBytes(tmp.path / "gif.png", {'G', 'I', 'F', '8', '9', 'a', 1, 0, 1, 0});
+    for (const char* name : {"dicom.png", "gif.png"}) {
+        const std::string msg = messageOf<FrameError>([&] { readColorImage(tmp.path / name); });
+        EXPECT_PRED2(contains, msg, (tmp.path / name).string() + ": not a PNG, JPEG, OpenEXR, TIFF, BMP or PNM image");
+    }
+}

@@ -253,6 +253,20 @@ void checkDeclaredSize(const std::vector<uchar>& bytes, const fs::path& file)
     }
 }
 
+/// Refuses bytes that are none of the formats RGB-D frames come in (PNG, JPEG, OpenEXR, TIFF,
+/// BMP, PNM), or that OpenCV would hand to its DICOM decoder ("DICM" at byte 128), whose library
+/// asserts, ending the process, on damaged input (found by FuzzColorImage).
+void checkImageFormat(const std::vector<uchar>& bytes, const fs::path& file)
+{
+    const auto starts = [&bytes](std::string_view magic) {
+        return bytes.size() >= magic.size() && std::memcmp(bytes.data(), magic.data(), magic.size()) == 0;
+    };
+    const bool known = starts("\x89PNG") || starts("\xFF\xD8\xFF") || starts("\x76\x2F\x31\x01") || starts("II*") ||
+                       starts("MM") || starts("BM") || (bytes.size() > 2 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '6');
+    const bool dicom = bytes.size() >= 132 && std::memcmp(bytes.data() + 128, "DICM", 4) == 0;
+    if (!known || dicom) throw FrameError(fmt::format("{}: not a PNG, JPEG, OpenEXR, TIFF, BMP or PNM image", file.string()));
+}
+
 /// cv::imdecode of the file's bytes that reports failures as FrameError instead of an empty Mat
 /// or cv::Exception, and refuses a truncated JPEG.
 cv::Mat readImage(const fs::path& file, int flags)
@@ -260,14 +274,19 @@ cv::Mat readImage(const fs::path& file, int flags)
     const std::string path = file.string();
     if (!isFile(file)) throw FrameError(fmt::format("{}: no such file", path));
     const std::vector<uchar> bytes = readBytes(file);
+    checkImageFormat(bytes, file);
     checkJpegIsComplete(bytes, file);
     if (bytes.size() >= 4 && std::memcmp(bytes.data(), "\x76\x2f\x31\x01", 4) == 0) checkExrHeader(file);
     checkDeclaredSize(bytes, file);
     cv::Mat image;
     try {
         image = cv::imdecode(bytes, flags);
-    } catch (const cv::Exception& e) {
+    } catch (const std::exception& e) {
+        // cv::Exception, and what the decoders OpenCV picks by content throw (found by
+        // FuzzColorImage: GDCM's, for bytes that look like DICOM)
         throw FrameError(fmt::format("{}: cannot read image: {}", path, e.what()));
+    } catch (...) {
+        throw FrameError(fmt::format("{}: cannot read image (its decoder failed)", path));
     }
     if (image.empty()) throw FrameError(fmt::format("{}: cannot read image (damaged or unsupported format)", path));
     return image;
