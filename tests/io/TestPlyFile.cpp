@@ -337,3 +337,16 @@ TEST(PlyFile, RandomlyDamagedFilesNeverCrash)
         }
     }
 }
+
+// Found by FuzzPlyFile: an element without properties holds no bytes, so its count, however
+// large, costs nothing to skip (2e16 of them looped for days).
+TEST(PlyFile, AnElementWithoutPropertiesIsSkippedWhateverItsCount)
+{
+    TempDir tmp;
+    const fs::path file = tmp.path / "empty-element.ply";
+    writeBytes(file, "ply\nformat ascii 1.0\nelement junk 20000000000000000\nelement vertex 1\nproperty float x\n"
+                     "property float y\nproperty float z\nend_header\n1 2 3\n");
+    const ScanData s = readPly(file);
+    ASSERT_EQ(s.points.size(), 1u);
+    EXPECT_EQ(s.points[0], Eigen::Vector3f(1, 2, 3));
+}

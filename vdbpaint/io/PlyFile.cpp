@@ -323,6 +323,9 @@ private:
 
     void skipElement(const Element& e)
     {
+        // Without properties an element holds no bytes, whatever its count (a count of 2e16 would
+        // otherwise loop for days; found by FuzzPlyFile).
+        if (e.properties.empty()) return;
         double v = 0;
         for (uint64_t i = 0; i < e.count; ++i)
             for (const Property& p : e.properties)
