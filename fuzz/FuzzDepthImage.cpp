@@ -12,8 +12,7 @@ namespace fs = std::filesystem;
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
-    fuzz::quietLogging();
-    fuzz::limitMemory();
+    fuzz::setUpTarget();
     return 0;
 }
 

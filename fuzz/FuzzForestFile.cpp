@@ -28,8 +28,7 @@ uint64_t fnv1a64(const uint8_t* data, size_t n)
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
-    fuzz::quietLogging();
-    fuzz::limitMemory();
+    fuzz::setUpTarget();
     return 0;
 }
 

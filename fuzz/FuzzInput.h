@@ -80,13 +80,18 @@ inline void writeTinyFrame(const fs::path& dir, const std::string& depth, const 
     if (!color.empty()) cv::imwrite((dir / color).string(), cv::Mat(3, 4, CV_8UC3, cv::Scalar(40, 80, 120)));
 }
 
-/// Silences the library's warnings (readers warn about dropped frames): they would flood the log.
-inline void quietLogging() { spdlog::set_level(spdlog::level::off); }
 
 /// A memory budget of 16 MiB, far below fuzz.sh's -rss_limit_mb: what a parser sizes from its
 /// input must be refused by the library's own checks (requireMemory) before libFuzzer's limit
 /// is hit, and inputs that declare big but acceptable images or reservoirs stay cheap to run.
 inline constexpr uint64_t kFuzzMemoryBudget = uint64_t(16) << 20;
-inline void limitMemory() { setMemoryBudget(kFuzzMemoryBudget); }
+
+/// What every target's LLVMFuzzerInitialize does: silences the library's warnings (readers warn
+/// about dropped frames; they would flood the log) and sets kFuzzMemoryBudget.
+inline void setUpTarget()
+{
+    spdlog::set_level(spdlog::level::off);
+    setMemoryBudget(kFuzzMemoryBudget);
+}
 
 } // namespace vdbpaint::fuzz

@@ -20,8 +20,7 @@ const fs::path& dir()
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
-    fuzz::quietLogging();
-    fuzz::limitMemory();
+    fuzz::setUpTarget();
     fuzz::writeTinyFrame(dir() / "depth", "000000.png", "");
     fuzz::writeTinyFrame(dir() / "depth", "000001.png", "");
     fuzz::writeTinyFrame(dir() / "image", "", "000000.png");

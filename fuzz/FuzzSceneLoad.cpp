@@ -42,8 +42,7 @@ void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); 
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
-    fuzz::quietLogging();
-    fuzz::limitMemory();
+    fuzz::setUpTarget();
     initializeOpenVdb();
     return 0;
 }

@@ -20,8 +20,7 @@ const fs::path& dir()
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
-    fuzz::quietLogging();
-    fuzz::limitMemory();
+    fuzz::setUpTarget();
     fuzz::writeTinyFrame(dir(), "frame-000000.depth.png", "frame-000000.color.png");
     return 0;
 }

@@ -24,8 +24,7 @@ constexpr size_t kFramesRead = 4; // a list may name thousands of frames; the fi
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
-    fuzz::quietLogging();
-    fuzz::limitMemory();
+    fuzz::setUpTarget();
     fuzz::writeTinyFrame(dir(), "d.png", "c.png");
     return 0;
 }
