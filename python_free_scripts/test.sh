@@ -3,7 +3,8 @@
 # -DVDBPAINT_SANITIZE=ON (with VDBPAINT_BUILD_DIR=build-asan) to run under ASan + UBSan, or
 # -DVDBPAINT_TSAN=ON (with VDBPAINT_BUILD_DIR=build-tsan) under ThreadSanitizer. VDBPAINT_TEST_REGEX
 # runs only the tests whose names it matches (ctest -R). Under CI (CI=true), or with
-# VDBPAINT_FUZZ_SECONDS=N, each fuzz target then runs for N seconds (CI: 15) (fuzz.sh).
+# VDBPAINT_FUZZ_RUNS=N, each fuzz target then runs N inputs (CI: 20000) from its seeds (fuzz.sh):
+# a fixed count and seed, so a CI finding is found again by the same command.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_missing_packages
 build_release "$@"
@@ -16,6 +17,6 @@ set -e
 grep -E "\*\*\*Failed|\(Failed\)|\*\*\*Timeout|\*\*\*Exception" ctest.log | head -40 || true
 grep -E "^[0-9]+% tests passed" ctest.log
 [ $rc -eq 0 ] || exit $rc
-fuzz_seconds="${VDBPAINT_FUZZ_SECONDS:-}"
-[ -z "$fuzz_seconds" ] && [ "${CI:-}" = "true" ] && fuzz_seconds=15
-[ -z "$fuzz_seconds" ] || "$ROOT/python_free_scripts/fuzz.sh" "$fuzz_seconds"
+fuzz_runs="${VDBPAINT_FUZZ_RUNS:-}"
+[ -z "$fuzz_runs" ] && [ "${CI:-}" = "true" ] && fuzz_runs=20000
+[ -z "$fuzz_runs" ] || VDBPAINT_FUZZ_RUNS="$fuzz_runs" "$ROOT/python_free_scripts/fuzz.sh" 0

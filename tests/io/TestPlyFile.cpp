@@ -350,3 +350,17 @@ TEST(PlyFile, AnElementWithoutPropertiesIsSkippedWhateverItsCount)
     ASSERT_EQ(s.points.size(), 1u);
     EXPECT_EQ(s.points[0], Eigen::Vector3f(1, 2, 3));
 }
+
+// Found by FuzzPlyFile: a list length far beyond any integer (5e88 in ASCII) is refused as
+// truncated data, without converting it to an integer first (undefined behaviour).
+TEST(PlyFile, AListLengthBeyondAnyIntegerIsTruncatedData)
+{
+    TempDir tmp;
+    const fs::path file = tmp.path / "vast-list.ply";
+    writeBytes(file, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                     "element face 1\nproperty list uint int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+                     "5.5e88 0 1 2\n");
+    const std::string msg = messageOf<InputError>([&] { readPly(file); });
+    EXPECT_TRUE(contains(msg, "vast-list.ply")) << msg;
+    EXPECT_TRUE(contains(msg, "expected 1 faces, file ends after 0")) << msg;
+}

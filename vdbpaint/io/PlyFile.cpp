@@ -306,8 +306,10 @@ private:
         if (r == Read::End) return false;
         if (!(v >= 0 && v == std::floor(v)))
             throw InputError(fmt::format("{}: {} {}: bad list length {}", mSource, e.name, i, v));
+        const uint64_t room = mIn.remaining() / mIn.minBytes(p.type);
+        if (v > double(room)) return false;
         n = uint64_t(v);
-        return n <= mIn.remaining() / mIn.minBytes(p.type);
+        return true;
     }
     /// Reads or skips one property of record @a i; a scalar's value goes to @a value.
     bool readProperty(const Property& p, const Element& e, uint64_t i, double& value)
