@@ -4,99 +4,171 @@
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/io/PlyFile.h"
+#include "vdbpaint/scene/LevelSetImport.h"
 #include "vdbpaint/scene/ScanImport.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <map>
 #include <memory>
 #include <set>
 #include <vector>
 
 namespace vdbpaint::cli {
 
+namespace {
+
+struct ImportArgs {
+    std::string scan;
+    std::string output;
+    std::string classes;
+    std::string grid;
+    double voxel = 0.02;
+    double trunc = 0.0;
+    std::vector<double> viewpoint;
+    int neighbours = 16;
+    int threads = 0;
+    std::vector<std::string> plyOnly; ///< the PLY options given on the command line
+};
+
+/// Warns about scan label ids the class table lacks.
+void warnUnknownLabels(const ScanData& scan, const ClassTable& classes, const ImportArgs& args)
+{
+    if (args.classes.empty() || scan.labels.empty()) return;
+    std::set<int32_t> unknown;
+    for (const int32_t id : scan.labels)
+        if (id > 0 && !classes.contains(id)) unknown.insert(id);
+    if (!unknown.empty())
+        spdlog::warn("{}: {} label ids are not in {} (first: {})", args.scan, unknown.size(), args.classes, *unknown.begin());
+}
+
+/// An imported scene, and what it was made of ("N points (T triangles)", "level set 'name'").
+struct Imported {
+    Scene scene;
+    std::string what;
+};
+
+/// A PLY point cloud or mesh, splatted at --voxel.
+Imported importPlyFile(const ImportArgs& args, const ClassTable& classes)
+{
+    if (!args.grid.empty()) throw InputError(fmt::format("--grid applies to a VDB input, and {} is a PLY file", args.scan));
+    ImportParams params;
+    params.voxelSize = args.voxel;
+    params.truncation = args.trunc > 0 ? args.trunc : 4.0 * args.voxel;
+    params.normalNeighbours = args.neighbours;
+    if (!args.viewpoint.empty()) {
+        if (args.viewpoint.size() != 3)
+            throw InputError(fmt::format("--viewpoint takes x,y,z (3 numbers), got {}", args.viewpoint.size()));
+        params.viewpoint = Eigen::Vector3d(args.viewpoint[0], args.viewpoint[1], args.viewpoint[2]);
+    }
+    spdlog::info("reading {}", args.scan);
+    const ScanData scan = readPly(args.scan);
+    spdlog::info("{}: {} points, {} triangles{}{}{}{}", args.scan, scan.points.size(), scan.triangles.size(),
+                 scan.normals.empty() ? "" : ", normals", scan.colors.empty() ? "" : ", colours",
+                 scan.labels.empty() ? "" : ", labels", scan.instances.empty() ? "" : ", instances");
+    warnUnknownLabels(scan, classes, args);
+    spdlog::info("importing at {} m voxels, {} m truncation", params.voxelSize, params.truncation);
+    const std::string what = fmt::format("{} points ({} triangles)", scan.points.size(), scan.triangles.size());
+    try {
+        return {importScan(scan, params), what};
+    } catch (const InputError& e) {
+        throw InputError(fmt::format("{}: {}", args.scan, e.what()));
+    }
+}
+
+/// A level set (and colour) from Houdini, Blender or OpenVDB's tools, at its own voxels and transform.
+Imported importVdbFile(const ImportArgs& args, const ClassTable&)
+{
+    if (!args.plyOnly.empty())
+        throw InputError(fmt::format("{} apply to a PLY scan; a VDB's grids set its voxel size and band ({})",
+                                     fmt::join(args.plyOnly, ", "), args.scan));
+    LevelSetSource source;
+    Scene scene = importLevelSet(args.scan, LevelSetImportParams{args.grid}, &source);
+    const openvdb::Vec3d o = scene.indexOrigin();
+    spdlog::info("{}: level set '{}' at {} m voxels, band {} m, voxel (0, 0, 0) at ({}, {}, {}) m, {}", args.scan, source.grid,
+                 scene.voxelSize(), scene.truncation(), o.x(), o.y(), o.z(),
+                 source.colorGrid.empty() ? "no colour grid (Cd or color)" : "colour from '" + source.colorGrid + "'");
+    return {std::move(scene), fmt::format("level set '{}'", source.grid)};
+}
+
+using Importer = Imported (*)(const ImportArgs&, const ClassTable&);
+
+/// The reader of each input format, by lower-case extension.
+const std::map<std::string, Importer>& importers()
+{
+    static const std::map<std::string, Importer> kImporters{{".ply", importPlyFile}, {".vdb", importVdbFile}};
+    return kImporters;
+}
+
+Importer importerFor(const std::string& file)
+{
+    std::string ext = std::filesystem::path(file).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    const auto it = importers().find(ext);
+    if (it == importers().end())
+        throw InputError(fmt::format("{}: not a format import reads (.ply point cloud or mesh, .vdb level set)", file));
+    return it->second;
+}
+
+void runImport(ImportArgs& args)
+{
+    const auto start = std::chrono::steady_clock::now();
+    std::unique_ptr<tbb::global_control> threads;
+    if (args.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
+    const Importer importer = importerFor(args.scan);
+    checkOutputPath(args.output, {".vdb"}, {args.scan, args.classes});
+    // Read the class table first: a bad one should fail before the long part.
+    ClassTable classes;
+    if (!args.classes.empty()) classes = ClassTable::read(args.classes);
+    Imported imported = importer(args, classes);
+    Scene& scene = imported.scene;
+    scene.classes = classes;
+    scene.save(args.output);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print("imported {} at {:.6g} m voxels: {} active voxels, {:.1f} MiB, {} gt-labelled voxels, {:.2f} s -> {}\n", imported.what,
+               scene.voxelSize(), scene.activeVoxelCount(), double(scene.memoryBytes()) / (1024.0 * 1024.0),
+               scene.gtLabel ? scene.gtLabel->activeVoxelCount() : 0, seconds, args.output);
+}
+
+} // namespace
+
 void addImportCommand(CLI::App& app)
 {
-    struct Args {
-        std::string scan;
-        std::string output;
-        std::string classes;
-        double voxel = 0.02;
-        double trunc = 0.0;
-        std::vector<double> viewpoint;
-        int neighbours = 16;
-        int threads = 0;
-    };
-    auto args = std::make_shared<Args>();
+    auto args = std::make_shared<ImportArgs>();
     CLI::App* cmd = app.add_subcommand(
-        "import", "Turn a scan (PLY point cloud or triangle mesh) into the grids fusion makes (scene.vdb); vertex "
-                  "'label' and 'instance' become the ground-truth grids gt_label and gt_instance");
-    cmd->add_option("SCAN", args->scan, "PLY file: ascii or binary, points (with or without normals) or a mesh")->required();
+        "import", "Turn a scan (PLY point cloud or triangle mesh) or a VDB level set (from Houdini, Blender or OpenVDB's tools) "
+                  "into a scene volume; PLY vertex 'label' and 'instance' become the ground-truth grids gt_label and gt_instance");
+    cmd->add_option("SCAN", args->scan,
+                    "PLY file (ascii or binary, points with or without normals, or a mesh), or a VDB file holding a level set "
+                    "(and optionally a colour grid 'Cd' or 'color'), chosen by the extension")
+        ->required();
     cmd->add_option("-o,--output", args->output, "Output scene volume (.vdb)")->required();
-    cmd->add_option("--voxel", args->voxel, "Voxel size, metres (2 cm suits scans with points 1-3 cm apart)")
+    cmd->add_option("--classes", args->classes, "Class table (lines 'id name [r g b]') stored in the scene");
+    cmd->add_option("--grid", args->grid, "VDB input: the level set's grid name (default: its one level set, else 'surface' or 'sdf')");
+    CLI::Option_group* ply = cmd->add_option_group("PLY input");
+    ply->add_option("--voxel", args->voxel, "Voxel size, metres (2 cm suits scans with points 1-3 cm apart)")
         ->check(positive())
         ->capture_default_str();
-    cmd->add_option("--trunc", args->trunc, "Truncation distance, metres, 1 to 12 voxels (default: 4 voxels, 0.08 at 2 cm)")
+    ply->add_option("--trunc", args->trunc, "Truncation distance, metres, 1 to 12 voxels (default: 4 voxels, 0.08 at 2 cm)")
         ->check(positive());
-    cmd->add_option("--classes", args->classes, "Class table (lines 'id name [r g b]') stored in the scene");
-    cmd->add_option("--viewpoint", args->viewpoint,
+    ply->add_option("--viewpoint", args->viewpoint,
                     "x,y,z in metres that estimated normals face (default: the centre of the scan's bounding box)")
         ->delimiter(',');
-    cmd->add_option("--neighbours", args->neighbours, "Nearest points a normal is estimated from, when the file has none")
+    ply->add_option("--neighbours", args->neighbours, "Nearest points a normal is estimated from, when the file has none")
         ->check(CLI::Range(3, kMaxNormalNeighbours))
         ->capture_default_str();
     cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
-    cmd->callback([args] {
-        using Clock = std::chrono::steady_clock;
-        const auto start = Clock::now();
-        std::unique_ptr<tbb::global_control> threads;
-        if (args->threads > 0)
-            threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args->threads);
-        ImportParams params;
-        params.voxelSize = args->voxel;
-        params.truncation = args->trunc > 0 ? args->trunc : 4.0 * args->voxel;
-        params.normalNeighbours = args->neighbours;
-        if (!args->viewpoint.empty()) {
-            if (args->viewpoint.size() != 3)
-                throw InputError(fmt::format("--viewpoint takes x,y,z (3 numbers), got {}", args->viewpoint.size()));
-            params.viewpoint = Eigen::Vector3d(args->viewpoint[0], args->viewpoint[1], args->viewpoint[2]);
-        }
-        checkOutputPath(args->output, {".vdb"}, {args->scan, args->classes});
-        // Read the class table first: a bad one should fail before the long part.
-        ClassTable classes;
-        if (!args->classes.empty()) classes = ClassTable::read(args->classes);
-
-        spdlog::info("reading {}", args->scan);
-        const ScanData scan = readPly(args->scan);
-        spdlog::info("{}: {} points, {} triangles{}{}{}{}", args->scan, scan.points.size(), scan.triangles.size(),
-                     scan.normals.empty() ? "" : ", normals", scan.colors.empty() ? "" : ", colours",
-                     scan.labels.empty() ? "" : ", labels", scan.instances.empty() ? "" : ", instances");
-        if (!args->classes.empty() && !scan.labels.empty()) {
-            std::set<int32_t> unknown;
-            for (const int32_t id : scan.labels)
-                if (id > 0 && !classes.contains(id)) unknown.insert(id);
-            if (!unknown.empty())
-                spdlog::warn("{}: {} label ids are not in {} (first: {})", args->scan, unknown.size(), args->classes, *unknown.begin());
-        }
-        spdlog::info("importing at {} m voxels, {} m truncation", params.voxelSize, params.truncation);
-        Scene scene = [&] {
-            try {
-                return importScan(scan, params);
-            } catch (const InputError& e) {
-                throw InputError(fmt::format("{}: {}", args->scan, e.what()));
-            }
-        }();
-        scene.classes = classes;
-        scene.save(args->output);
-
-        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-        const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
-        fmt::print("imported {} points ({} triangles) at {} m voxels: {} active voxels, {:.1f} MiB, {} gt-labelled voxels, "
-                   "{:.2f} s -> {}\n",
-                   scan.points.size(), scan.triangles.size(), params.voxelSize, scene.activeVoxelCount(), mib,
-                   scene.gtLabel ? scene.gtLabel->activeVoxelCount() : 0, seconds, args->output);
+    cmd->callback([args, ply] {
+        args->plyOnly.clear();
+        for (const CLI::Option* o : ply->get_options())
+            if (o->count() > 0) args->plyOnly.push_back(o->get_name());
+        runImport(*args);
     });
 }
 

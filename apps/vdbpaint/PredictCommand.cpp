@@ -9,14 +9,43 @@
 #include "vdbpaint/learn/ForestPrediction.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <memory>
 #include <optional>
+#include <sstream>
 
 namespace vdbpaint::cli {
 
 std::optional<Eigen::Vector3f> upOption(const std::string& text); // TrainCommand.cpp
+
+namespace {
+
+/// Gives @a scene the classes @a forest was trained with when it has none (a scan imported
+/// without --classes); adds those it lacks and warns where the two tables disagree otherwise.
+void adoptModelClasses(Scene& scene, const StreamingForest& forest, const std::string& sceneFile, const std::string& modelFile)
+{
+    if (forest.classTableText().empty()) {
+        if (scene.classes.size() < 2)
+            throw InputError(fmt::format("{}: the scene has no classes and {} records none (saved by an older vdbpaint); give --classes FILE",
+                                         sceneFile, modelFile));
+        return;
+    }
+    std::istringstream text(forest.classTableText());
+    const ClassTable model = ClassTable::parse(text, modelFile + " (its class table)");
+    if (scene.classes.size() < 2) {
+        spdlog::info("{} has no classes: using the {} classes {} was trained with", sceneFile, model.size(), modelFile);
+        scene.classes = model;
+        return;
+    }
+    const std::vector<std::string> conflicts = mergeMissingClasses(scene.classes, model, modelFile);
+    if (!conflicts.empty())
+        spdlog::warn("{}: its classes disagree with those {} was trained with ({}); predicted ids follow the model", sceneFile,
+                     modelFile, fmt::join(conflicts, "; "));
+}
+
+} // namespace
 
 void addPredictCommand(CLI::App& app)
 {
@@ -33,7 +62,7 @@ void addPredictCommand(CLI::App& app)
     cmd->add_option("SCENE", args->input, "Volume from fuse or import (user labels in it are kept)")->required();
     cmd->add_option("--model", args->model, "Forest file from vdbpaint train")->required();
     cmd->add_option("-o,--output", args->output, "Output volume")->required();
-    cmd->add_option("--classes", args->classes, "Class table file; default: the scene's own");
+    cmd->add_option("--classes", args->classes, "Class table file; default: the scene's own, else the one the model was trained with");
     cmd->add_option("--up", args->up, "World up vector x,y,z (default: estimated from the normals and the floor)");
     cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations (0: forest only)")
         ->check(nonNegative())
@@ -54,7 +83,7 @@ void addPredictCommand(CLI::App& app)
         Scene scene = Scene::load(args->input);
         if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
         const StreamingForest forest = loadForest(args->model);
-        if (scene.classes.size() < 2) throw InputError(fmt::format("{}: the scene has no classes; give --classes FILE", args->input));
+        adoptModelClasses(scene, forest, args->input, args->model);
         const SceneFrame frame = estimateSceneFrame(scene, upOption(args->up));
         const VoxelOrientedPatch features(scene, frame, vopParamsFromLayout(forest.featureLayout()));
         ForestPredictionStats stats;

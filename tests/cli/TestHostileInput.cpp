@@ -165,10 +165,6 @@ TEST_F(CliHostile, GarbageVolumesAreRefusedNamingFileAndGrid)
     mirror.preScale(openvdb::Vec3d(-0.02));
     writeChanged("mirrored.vdb", withTransform(openvdb::math::Transform::createLinearTransform(mirror)));
     expectRefused("accuracy mirrored.vdb seq", "mirrored.vdb: grid 'sdf' has a negative");
-    auto shifted = openvdb::math::Transform::createLinearTransform(0.02);
-    shifted->postTranslate(openvdb::Vec3d(0.5, 0, 0));
-    writeChanged("shifted.vdb", withTransform(shifted));
-    expectRefused("export shifted.vdb --vdb e.vdb", "shifted.vdb: grid 'sdf' has a translated");
     writeChanged("mismatch.vdb", [](Scene& s) { s.weight->setTransform(openvdb::math::Transform::createLinearTransform(0.03)); });
     expectRefused("label mismatch.vdb --strokes d.strokes -o out.vdb", "mismatch.vdb: grid 'weight' has another transform");
     writeChanged("stray.vdb", [](Scene& s) {

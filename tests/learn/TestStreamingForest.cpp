@@ -511,6 +511,36 @@ TEST(ForestFile, RoundTripPredictsIdenticallyAndTrainsOnIdentically)
     EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path), fs::directory_iterator()), 1);
 }
 
+TEST(ForestFile, TheClassTableRoundTripsAndVersion3FilesLoadWithoutOne)
+{
+    TempDir tmp;
+    Gaussians g(kSchema.dimension, 3, 1.f, 16);
+    StreamingForest forest = trainedForest(g);
+    const std::string table = "0 background 0 0 0\n1 wall 10 20 30\n2 chair 200 100 0\n";
+    forest.setClassTableText(table);
+    saveForest(forest, tmp.path / "v4.vdbpf");
+    EXPECT_EQ(loadForest(tmp.path / "v4.vdbpf").classTableText(), table);
+
+    // Version 3 lacks the class table: after the magic, version, schema (8 bytes), parameters
+    // (64), class count and sample counters (20) come the prior, the layout and `grouped`.
+    std::string bytes = readAll(tmp.path / "v4.vdbpf");
+    const auto u32At = [&](size_t at) {
+        uint32_t v;
+        std::memcpy(&v, &bytes[at], 4);
+        return v;
+    };
+    size_t at = 104;
+    at += 4 + 4 * size_t(u32At(at));
+    at += 4 + size_t(u32At(at)) + 4;
+    ASSERT_EQ(u32At(at), table.size());
+    bytes.erase(at, 4 + table.size());
+    writeAll(tmp.path / "v3.vdbpf", withField(bytes, 8, 3));
+    const StreamingForest v3 = loadForest(tmp.path / "v3.vdbpf");
+    EXPECT_TRUE(v3.classTableText().empty());
+    const SampleBatch test = g.iid(3, 200);
+    EXPECT_EQ(predictAll(v3, test), predictAll(forest, test));
+}
+
 TEST(ForestFile, DamagedTruncatedOrForeignFilesThrowInputErrorNamingTheFile)
 {
     TempDir tmp;

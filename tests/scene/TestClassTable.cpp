@@ -56,6 +56,21 @@ TEST(ClassTable, BadLinesNameFileAndLine)
     EXPECT_NE(errorOf("1 wall 1 2 300\n").find("colour"), std::string::npos);
 }
 
+TEST(ClassTable, MergingAddsMissingClassesAndNamesConflicts)
+{
+    ClassTable scene = parse("1 wall\n3 chair\n");
+    const ClassTable model = parse("1 wall\n2 table 1 2 3\n3 sofa\n4 chair\n");
+    const std::vector<std::string> conflicts = mergeMissingClasses(scene, model, "m.forest");
+    ASSERT_EQ(conflicts.size(), 2u);
+    EXPECT_EQ(conflicts[0], "id 3 is 'chair' here, 'sofa' in m.forest");
+    EXPECT_EQ(conflicts[1], "'chair' is id 3 here, 4 in m.forest");
+    ASSERT_TRUE(scene.find(2));
+    EXPECT_EQ(scene.find(2)->name, "table");
+    EXPECT_EQ(scene.find(2)->color, (std::array<uint8_t, 3>{1, 2, 3}));
+    EXPECT_EQ(scene.find(3)->name, "chair") << "the table keeps its own entry";
+    EXPECT_FALSE(scene.find(4));
+}
+
 TEST(ClassTable, AddTakesTheNextFreeId)
 {
     ClassTable t = parse("1 wall\n3 chair\n");

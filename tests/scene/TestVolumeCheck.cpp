@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 using namespace vdbpaint;
 
@@ -83,10 +84,17 @@ TEST(VolumeCheck, TransformsMustBeUniformAxisAlignedAndShared)
     s.sdf->setTransform(rotated);
     EXPECT_TRUE(mentions(problemsOf(s), "grid 'sdf' has a rotated"));
     EXPECT_TRUE(mentions(problemsOf(s), "grid 'weight' has another transform"));
+    // Any translation is honoured (a half-voxel offset here); only sharing it is required.
     auto shifted = openvdb::math::Transform::createLinearTransform(0.02);
     shifted->postTranslate(openvdb::Vec3d(0.01, 0, 0));
-    s.sdf->setTransform(shifted);
-    EXPECT_TRUE(mentions(problemsOf(s), "has a translated transform"));
+    for (const openvdb::GridBase::Ptr& g : gridsOf(s)) g->setTransform(shifted);
+    EXPECT_TRUE(problemsOf(s).empty());
+    s.label->setTransform(openvdb::math::Transform::createLinearTransform(0.02));
+    EXPECT_TRUE(mentions(problemsOf(s), "grid 'label' has another transform"));
+    auto nowhere = openvdb::math::Transform::createLinearTransform(0.02);
+    nowhere->postTranslate(openvdb::Vec3d(std::numeric_limits<double>::infinity(), 0, 0));
+    s.sdf->setTransform(nowhere);
+    EXPECT_TRUE(mentions(problemsOf(s), "has a translation that is not finite"));
     openvdb::Mat4d stretched = openvdb::Mat4d::identity();
     stretched.preScale(openvdb::Vec3d(0.02, 0.03, 0.02));
     s.sdf->setTransform(openvdb::math::Transform::createLinearTransform(stretched));

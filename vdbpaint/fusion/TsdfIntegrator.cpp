@@ -105,6 +105,16 @@ BandLeafSets findOrAllocate(const std::vector<BandLeaf>& band, openvdb::FloatTre
     return out;
 }
 
+/// @a frame with its camera pose relative to @a scene's index origin, so that the band and the
+/// kernel map between metres and voxels by the voxel size alone (world = origin + voxel * ijk).
+RgbdFrame relativeToIndexOrigin(const RgbdFrame& frame, const Scene& scene)
+{
+    RgbdFrame local = frame;
+    const openvdb::Vec3d origin = scene.indexOrigin();
+    local.cameraToWorld.pretranslate(-Eigen::Vector3d(origin.x(), origin.y(), origin.z()));
+    return local;
+}
+
 /// The frame as the kernel reads it; @a depth and @a color are the frame's images, contiguous.
 KernelFrame kernelFrame(const RgbdFrame& frame, const cv::Mat& depth, const cv::Mat& color, const FusionParams& params,
                         double voxelSize, double truncation)
@@ -215,12 +225,13 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
     checkFrame(frame);
     const cv::Mat depth = frame.depth.isContinuous() ? frame.depth : frame.depth.clone();
     const cv::Mat color = frame.color.empty() || frame.color.isContinuous() ? frame.color : frame.color.clone();
+    const RgbdFrame local = relativeToIndexOrigin(frame, mScene);
     const double voxel = mScene.voxelSize();
     const double trunc = mScene.truncation();
-    checkBandMemory(frame, mParams, voxel, trunc);
+    checkBandMemory(local, mParams, voxel, trunc);
 
     // Pass 1: the band's leaves, allocated where missing.
-    const std::vector<BandLeaf> band = bandLeaves(frame, mParams, voxel, trunc);
+    const std::vector<BandLeaf> band = bandLeaves(local, mParams, voxel, trunc);
     const BandLeafSets sets = findOrAllocate(band, mScene.sdf->tree(), *mRecords);
     mRecordLeaves += sets.newRecordLeaves;
     // Once more leaves wait than there are, flush() rewrites them all instead of sorting the list.
@@ -236,7 +247,7 @@ IntegrationStats TsdfIntegrator::integrate(const RgbdFrame& frame)
 
     // Pass 2: one task per group of leaves, in the band's order (neighbours in space, which keeps
     // the leaf buffers and image rows they share in cache); leaves are disjoint, so no locking.
-    const KernelFrame kernel = kernelFrame(frame, depth, color, mParams, voxel, trunc);
+    const KernelFrame kernel = kernelFrame(local, depth, color, mParams, voxel, trunc);
     stats.voxelsUpdated = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, sets.leaves.size(), 16), size_t(0),
         [&](const tbb::blocked_range<size_t>& range, size_t count) {

@@ -23,11 +23,13 @@ namespace internal {
 namespace {
 
 constexpr char kMagic[8] = {'V', 'D', 'B', 'P', 'F', 'R', 'S', 'T'};
-constexpr uint32_t kVersion = 3;
-/// Version 2 files (no feature layout) are still read.
+constexpr uint32_t kVersion = 4;
+/// Version 2 (no feature layout) and 3 (no class table) files are still read.
 constexpr uint32_t kOldestVersion = 2;
 /// The largest feature vector a file may declare (the VOP features have under a hundred).
 constexpr int32_t kMaxFeatureDimension = 1 << 16;
+/// The longest class table text read: 256 classes of names of up to 4000 characters.
+constexpr uint32_t kMaxClassTableBytes = 1 << 20;
 /// The fewest bytes a tree takes in a file: state length, node count, a node, leaf count, a leaf.
 constexpr size_t kMinTreeBytes = 4 + 4 + 17 + 4 + 24;
 
@@ -132,6 +134,8 @@ void saveForest(const StreamingForest& forest, const std::filesystem::path& file
     w.put<uint32_t>(static_cast<uint32_t>(forest.mFeatureLayout.size()));
     w.raw(forest.mFeatureLayout.data(), forest.mFeatureLayout.size());
     w.put<int32_t>(s.grouped);
+    w.put<uint32_t>(static_cast<uint32_t>(forest.mClassTableText.size()));
+    w.raw(forest.mClassTableText.data(), forest.mClassTableText.size());
 
     // Only referenced samples, renumbered in order.
     const std::vector<uint8_t> live = forest.liveSamples();
@@ -261,6 +265,11 @@ StreamingForest loadForest(const std::filesystem::path& file)
         const int32_t grouped = r.get<int32_t>();
         r.check(grouped >= 0 && grouped <= s.dimension - s.pairable, "grouped feature count outside [0, dimension - pairable]");
         f.mSchema.grouped = grouped;
+    }
+    if (version >= 4) {
+        const uint32_t length = r.get<uint32_t>();
+        r.check(length <= kMaxClassTableBytes, "implausible class table length");
+        f.mClassTableText.assign(r.raw(length), length);
     }
 
     const uint64_t rows = r.get<uint64_t>();

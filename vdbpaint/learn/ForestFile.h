@@ -2,8 +2,9 @@
 /// @file ForestFile.h
 /// @brief Saving and loading a StreamingForest, training state included.
 ///
-/// Format (version 3; all numbers little-endian, as the machines this runs on; version 2 files,
-/// without the feature layout, are read with an empty one):
+/// Format (version 4; all numbers little-endian, as the machines this runs on; older files are
+/// read with what they lack empty: version 3 without the class table, version 2 without the
+/// feature layout either):
 /// - magic "VDBPFRST" (8 bytes), u32 version
 /// - schema: i32 dimension, i32 pairable
 /// - params: i32 trees, maxDepth, reservoirSize, candidateSplits, thresholdsPerFeature,
@@ -12,6 +13,7 @@
 /// - i32 classCount, u64 samplesSeen, u64 updates, u32 n + n f32 class prior (version 2)
 /// - u32 n + n bytes: the feature layout text (StreamingForest::featureLayout), i32 schema.grouped
 ///   (version 3)
+/// - u32 n + n bytes: the class table text (StreamingForest::classTableText) (version 4)
 /// - sample store: u64 rows, then rows x dimension f32, then rows u8 labels (only the samples some
 ///   reservoir refers to, renumbered in order)
 /// - per tree: u32 length + the std::mt19937_64 state as text (so training continues exactly as it

@@ -112,7 +112,10 @@ FrameMap frameMap(const openvdb::math::Transform& xform, const SceneFrame& frame
     const openvdb::Vec3d w0 = xform.indexToWorld(openvdb::Vec3d(0.0));
     FrameMap map;
     map.linear = rows * jac;
-    map.offset = rows * Eigen::Vector3d(w0.x(), w0.y(), w0.z()) - Eigen::Vector3d(0, 0, frame.floorHeight);
+    // Horizontal coordinates from the grid's origin, not the world's: the footprint and the moments
+    // then round alike for any translation of the grid; vertical ones from the floor.
+    const Eigen::Vector3d origin = rows * Eigen::Vector3d(w0.x(), w0.y(), w0.z());
+    map.offset = Eigen::Vector3d(0, 0, origin.z() - frame.floorHeight);
     map.normalMap = rows * jac.inverse().transpose();
     return map;
 }

@@ -130,7 +130,9 @@ Eigen::Vector3f estimateUp(const std::vector<SurfacePoint>& points)
 }
 
 /// 3. The floor height along @a up of @a points (not empty; fills their heights), in bins of
-/// @a bin metres.
+/// @a bin metres centred on the lowest upward-facing height: surface voxels of a level floor lie
+/// on the voxel lattice, and bins centred on it (not bounded by it) give the same floor for any
+/// translation of the grid.
 float estimateFloorHeight(std::vector<SurfacePoint>& points, const Eigen::Vector3f& up, double bin)
 {
     const float cosFacing = cosDegrees(kFacingDegrees);
@@ -144,8 +146,8 @@ float estimateFloorHeight(std::vector<SurfacePoint>& points, const Eigen::Vector
     if (heights.empty()) return lowest;
     const float hMin = *std::min_element(heights.begin(), heights.end());
     const float hMax = *std::max_element(heights.begin(), heights.end());
-    const int bins = static_cast<int>(std::floor((double(hMax) - hMin) / bin)) + 1;
-    const auto binOf = [&](float h) { return std::clamp(static_cast<int>(std::floor((double(h) - hMin) / bin)), 0, bins - 1); };
+    const int bins = static_cast<int>(std::floor((double(hMax) - hMin) / bin + 0.5)) + 1;
+    const auto binOf = [&](float h) { return std::clamp(static_cast<int>(std::floor((double(h) - hMin) / bin + 0.5)), 0, bins - 1); };
     std::vector<int64_t> count(bins, 0);
     for (float h : heights) ++count[binOf(h)];
     const auto support = [&](int b) {

@@ -306,6 +306,11 @@ public:
     const std::string& featureLayout() const { return mFeatureLayout; }
     void setFeatureLayout(std::string layout) { mFeatureLayout = std::move(layout); }
 
+    /// The class table of the volumes the forest was trained on (ClassTable::toText()), kept with
+    /// the forest so that predict can label a scene that has none; empty: not recorded.
+    const std::string& classTableText() const { return mClassTableText; }
+    void setClassTableText(std::string text) { mClassTableText = std::move(text); }
+
     /// What a leaf holds, for tests and diagnostics.
     struct LeafInfo {
         int depth = 0;
@@ -342,6 +347,7 @@ private:
     std::vector<double> mNLogN;  ///< n log2 n for n = 0..K
     std::vector<float> mClassPrior;
     std::string mFeatureLayout;
+    std::string mClassTableText;
 };
 
 } // namespace vdbpaint

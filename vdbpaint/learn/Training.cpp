@@ -106,6 +106,7 @@ StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::
     }
     forest.setClassPrior(r.classPrior);
     forest.setFeatureLayout(vopLayout(params.features));
+    forest.setClassTableText(scenes.front()->classes.toText());
     if (report) *report = r;
     return forest;
 }

@@ -31,6 +31,7 @@ struct RayMarcher {
     openvdb::FloatGrid::ConstAccessor sdf;
     openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sdfSampler;
     double voxel, trunc;
+    Eigen::Vector3d gridOrigin; ///< world position of voxel (0, 0, 0), metres
 
     using LeafT = openvdb::FloatTree::LeafNodeType;
     using LowerNode = openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
@@ -39,6 +40,8 @@ struct RayMarcher {
         : scene(s), sdf(s.sdf->getConstAccessor()), sdfSampler(sdf, s.sdf->transform()), voxel(s.voxelSize()),
           trunc(s.truncation())
     {
+        const openvdb::Vec3d o = s.indexOrigin();
+        gridOrigin = Eigen::Vector3d(o.x(), o.y(), o.z());
     }
 
     /// Distance along the ray of the first front-facing surface, or a negative value for none.
@@ -50,9 +53,10 @@ struct RayMarcher {
         bool prevObserved = false;
         while (t < tMax) {
             const Eigen::Vector3d p = origin + t * dir;
-            const openvdb::Coord ijk(static_cast<int>(std::floor(p.x() * inv + 0.5)),
-                                     static_cast<int>(std::floor(p.y() * inv + 0.5)),
-                                     static_cast<int>(std::floor(p.z() * inv + 0.5)));
+            const Eigen::Vector3d index = (p - gridOrigin) * inv;
+            const openvdb::Coord ijk(static_cast<int>(std::floor(index.x() + 0.5)),
+                                     static_cast<int>(std::floor(index.y() + 0.5)),
+                                     static_cast<int>(std::floor(index.z() + 0.5)));
             float value;
             const bool observed = sdf.probeValue(ijk, value);
             if (observed && prevObserved && prev > 0.0f && value <= 0.0f) {
@@ -80,13 +84,13 @@ struct RayMarcher {
     }
 
     /// Distance from @a p along @a dir to where the ray leaves the box of @a dim voxels a side
-    /// starting at index @a origin (voxel i spans world [(i - 0.5) voxel, (i + 0.5) voxel]).
+    /// starting at index @a origin (voxel i spans world gridOrigin + [(i - 0.5) voxel, (i + 0.5) voxel]).
     double exitDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, const openvdb::Coord& origin, int dim) const
     {
         double t = std::numeric_limits<double>::max();
         for (int a = 0; a < 3; ++a) {
             if (dir[a] == 0.0) continue;
-            const double face = (dir[a] > 0 ? origin[a] + dim - 0.5 : origin[a] - 0.5) * voxel;
+            const double face = gridOrigin[a] + (dir[a] > 0 ? origin[a] + dim - 0.5 : origin[a] - 0.5) * voxel;
             t = std::min(t, (face - p[a]) / dir[a]);
         }
         return std::max(t, 0.0);

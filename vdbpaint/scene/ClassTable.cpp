@@ -92,6 +92,22 @@ ClassTable ClassTable::read(const std::filesystem::path& file)
     return parse(in, file.string());
 }
 
+std::vector<std::string> mergeMissingClasses(ClassTable& table, const ClassTable& other, const std::string& otherName)
+{
+    std::vector<std::string> conflicts;
+    for (const ClassInfo& c : other.classes()) {
+        const ClassInfo* same = table.find(c.id);
+        const ClassInfo* named = table.find(std::string_view(c.name));
+        if (same && same->name != c.name)
+            conflicts.push_back(fmt::format("id {} is '{}' here, '{}' in {}", c.id, same->name, c.name, otherName));
+        else if (!same && named)
+            conflicts.push_back(fmt::format("'{}' is id {} here, {} in {}", c.name, named->id, c.id, otherName));
+        else if (!same)
+            table.insert(c, otherName);
+    }
+    return conflicts;
+}
+
 std::string ClassTable::toText() const
 {
     std::string text;

@@ -57,4 +57,9 @@ private:
     std::vector<ClassInfo> mClasses;
 };
 
+/// Adds to @a table the classes of @a other whose ids it lacks, and returns one line for each
+/// class the two disagree on (same id, another name; or a name @a table gives another id), naming
+/// @a other's side @a otherName, for a warning. @a table keeps its own entry where they disagree.
+std::vector<std::string> mergeMissingClasses(ClassTable& table, const ClassTable& other, const std::string& otherName);
+
 } // namespace vdbpaint

@@ -453,13 +453,15 @@ void splatSamples(const std::vector<SurfaceSample>& samples, bool withColor, Sce
     const double inv = 1.0 / scene.voxelSize();
     const float trunc = float(scene.truncation() * inv);   // voxels
     const float radius = float(kSupportVoxels);            // voxels
+    const openvdb::Vec3d o = scene.indexOrigin();
+    const Eigen::Vector3d origin(o.x(), o.y(), o.z());
 
     // Bucket by leaf; (key, index) pairs are unique, so the order is the same for any thread count.
     std::vector<std::pair<uint64_t, uint32_t>> order(samples.size());
     std::vector<Splat> splats(samples.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const tbb::blocked_range<size_t>& range) {
         for (size_t i = range.begin(); i < range.end(); ++i) {
-            const Eigen::Vector3d q = samples[i].position.cast<double>() * inv;
+            const Eigen::Vector3d q = (samples[i].position.cast<double>() - origin) * inv;
             const openvdb::Coord leaf(int(std::floor(q.x() + 0.5)) >> kLeafLog2, int(std::floor(q.y() + 0.5)) >> kLeafLog2,
                                       int(std::floor(q.z() + 0.5)) >> kLeafLog2);
             order[i] = {leafKey(leaf), uint32_t(i)};

@@ -168,11 +168,16 @@ Scene Scene::load(const std::filesystem::path& file)
         throw InputError(fmt::format("{}: {}{}", file.string(), problems.front(),
                                      problems.size() == 1 ? "" : fmt::format(" (and {} more problems: 'vdbpaint info --check {}' lists them)",
                                                                              problems.size() - 1, file.string())));
+    return fromCheckedGrids(*grids, *meta, file.string());
+}
+
+Scene Scene::fromCheckedGrids(const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta, const std::string& source)
+{
     openvdb::FloatGrid::Ptr sdf, weight;
     openvdb::Vec3fGrid::Ptr color;
     std::map<std::string, openvdb::Int32Grid::Ptr> labelGrids;
     openvdb::Int64Grid::Ptr labelQ;
-    for (auto& g : *grids) {
+    for (auto& g : grids) {
         if (g->getName() == "sdf") sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         else if (g->getName() == "weight") weight = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         else if (g->getName() == "color") color = openvdb::gridPtrCast<openvdb::Vec3fGrid>(g);
@@ -181,9 +186,9 @@ Scene Scene::load(const std::filesystem::path& file)
     }
     const double voxel = sdf->voxelSize()[0];
     double trunc = sdf->background();
-    if (auto m = meta->getMetadata<openvdb::DoubleMetadata>("vdbpaint_truncation")) trunc = m->value();
+    if (auto m = meta.getMetadata<openvdb::DoubleMetadata>("vdbpaint_truncation")) trunc = m->value();
     if (!(trunc > 0) || !std::isfinite(trunc))
-        throw InputError(fmt::format("{}: metadata vdbpaint_truncation is {}, not a positive number", file.string(), trunc));
+        throw InputError(fmt::format("{}: metadata vdbpaint_truncation is {}, not a positive number", source, trunc));
     Scene scene(voxel, trunc);
     scene.mTransform = sdf->transformPtr();
     scene.sdf = sdf;
@@ -199,9 +204,9 @@ Scene Scene::load(const std::filesystem::path& file)
     for (const auto& [name, member] : kLabelGrids)
         if (auto it = labelGrids.find(name); it != labelGrids.end()) scene.*member = it->second;
     scene.labelQ = labelQ;
-    if (auto m = meta->getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
+    if (auto m = meta.getMetadata<openvdb::StringMetadata>("vdbpaint_classes")) {
         std::istringstream text(m->value());
-        scene.classes = ClassTable::parse(text, file.string() + " (metadata vdbpaint_classes)");
+        scene.classes = ClassTable::parse(text, source + " (metadata vdbpaint_classes)");
     }
     scene.weight->setTransform(scene.mTransform);
     scene.color->setTransform(scene.mTransform);

@@ -36,6 +36,10 @@ public:
     double voxelSize() const { return mVoxelSize; }
     double truncation() const { return mTruncation; }
     const openvdb::math::Transform::Ptr& transform() const { return mTransform; }
+    /// World position, metres, of voxel (0, 0, 0)'s centre: world = indexOrigin() + voxelSize() * ijk.
+    /// 0 for the scenes vdbpaint creates; a volume from another tool (or ours moved in Houdini)
+    /// may carry any translation, a half-voxel offset of cell-centred grids included.
+    openvdb::Vec3d indexOrigin() const { return mTransform->indexToWorld(openvdb::Vec3d(0.0)); }
 
     openvdb::FloatGrid::Ptr sdf;
     openvdb::FloatGrid::Ptr weight;
@@ -67,6 +71,9 @@ public:
     /// @throw InputError naming the file when it is missing, not a VDB, damaged, or not a
     /// vdbpaint scene (no "sdf" grid).
     static Scene load(const std::filesystem::path& file);
+    /// The scene of @a grids and file metadata @a meta, which volumeProblems() (VolumeCheck.h)
+    /// found no fault in: how load() and the VDB importers make one. @a source names them in errors.
+    static Scene fromCheckedGrids(const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta, const std::string& source);
 
 private:
     double mVoxelSize, mTruncation;

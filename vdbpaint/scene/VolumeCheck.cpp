@@ -63,26 +63,6 @@ void reportBad(const GridT& grid, const Bad& bad, const std::string& what, std::
                                        b.count, what, b.first.x(), b.first.y(), b.first.z()));
 }
 
-/// Why vdbpaint cannot use @a t as a scene's transform; empty when it can.
-std::string transformProblem(const openvdb::math::Transform& t)
-{
-    if (!t.isLinear()) return "has a non-linear (frustum) transform";
-    const openvdb::Mat4d m = t.baseMap()->getAffineMap()->getMat4();
-    const double s = m(0, 0);
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            if (i != j && std::abs(m(i, j)) > 1e-9 * std::abs(s)) return "has a rotated or sheared transform (vdbpaint needs axis-aligned voxels)";
-    if (!(s > 0 && m(1, 1) > 0 && m(2, 2) > 0))
-        return fmt::format("has a negative or zero voxel size ({}, {}, {}): a mirrored transform", s, m(1, 1), m(2, 2));
-    if (std::abs(m(1, 1) - s) > 1e-6 * s || std::abs(m(2, 2) - s) > 1e-6 * s)
-        return fmt::format("has non-uniform voxels ({}, {}, {} m)", s, m(1, 1), m(2, 2));
-    if (std::abs(m(3, 0)) + std::abs(m(3, 1)) + std::abs(m(3, 2)) > 1e-9 * s)
-        return fmt::format("has a translated transform (offset ({}, {}, {}) m); vdbpaint needs voxel centres on multiples of "
-                           "the voxel size", m(3, 0), m(3, 1), m(3, 2));
-    if (s < kMinVoxelSize || s > kMaxVoxelSize)
-        return fmt::format("has a voxel size of {} m, outside {}-{} m", s, kMinVoxelSize, kMaxVoxelSize);
-    return {};
-}
 
 /// The class table stored in the metadata, if any (a damaged one is a problem).
 std::optional<ClassTable> storedClasses(const openvdb::MetaMap& meta, std::vector<std::string>& problems)
@@ -166,6 +146,25 @@ std::optional<uint64_t> anyGridHash(const openvdb::GridBase& g)
 }
 
 } // namespace internal
+
+std::string transformProblem(const openvdb::math::Transform& t)
+{
+    if (!t.isLinear()) return "has a non-linear (frustum) transform";
+    const openvdb::Mat4d m = t.baseMap()->getAffineMap()->getMat4();
+    const double s = m(0, 0);
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (i != j && std::abs(m(i, j)) > 1e-9 * std::abs(s)) return "has a rotated or sheared transform (vdbpaint needs axis-aligned voxels)";
+    if (!(s > 0 && m(1, 1) > 0 && m(2, 2) > 0))
+        return fmt::format("has a negative or zero voxel size ({}, {}, {}): a mirrored transform", s, m(1, 1), m(2, 2));
+    if (std::abs(m(1, 1) - s) > 1e-6 * s || std::abs(m(2, 2) - s) > 1e-6 * s)
+        return fmt::format("has non-uniform voxels ({}, {}, {} m)", s, m(1, 1), m(2, 2));
+    if (!std::isfinite(m(3, 0)) || !std::isfinite(m(3, 1)) || !std::isfinite(m(3, 2)))
+        return fmt::format("has a translation that is not finite ({}, {}, {})", m(3, 0), m(3, 1), m(3, 2));
+    if (s < kMinVoxelSize || s > kMaxVoxelSize)
+        return fmt::format("has a voxel size of {} m, outside {}-{} m", s, kMinVoxelSize, kMaxVoxelSize);
+    return {};
+}
 
 namespace internal {
 
