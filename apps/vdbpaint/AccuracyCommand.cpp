@@ -39,7 +39,9 @@ void addAccuracyCommand(CLI::App& app)
         const openvdb::FloatGrid::Ptr grid = args->grid == "surface" ? redistancedSurface(scene) : scene.sdf;
         auto sequence = openSequence(args->seq.dir, args->seq.options());
         const auto frames = parseFrameRange(args->seq.frames).indices(sequence->size());
-        SurfaceAccuracyMeter meter(*grid, args->minDepth, args->maxDepth, args->stride);
+        // The surface's zero crossing is compared with the fused one it must keep.
+        const openvdb::FloatGrid* reference = args->grid == "surface" ? scene.sdf.get() : nullptr;
+        SurfaceAccuracyMeter meter(*grid, args->minDepth, args->maxDepth, args->stride, reference);
         ProgressBar bar("measuring");
         size_t done = 0;
         for (size_t i : frames) {
@@ -52,8 +54,12 @@ void addAccuracyCommand(CLI::App& app)
         }
         bar.finish();
         const SurfaceAccuracy r = meter.result();
-        fmt::print("grid {}: {} depth points, {:.1f}% in band, median |distance| {:.2f} mm, mean {:.2f} mm\n", args->grid,
-                   r.points, 100.0 * r.inBandFraction(), 1000.0 * r.medianAbsDistance, 1000.0 * r.meanAbsDistance);
+        fmt::print("grid {}: {} depth points, {:.1f}% in band, median |distance| {:.2f} mm, mean {:.2f} mm, {:.1f}% within 1 cm\n",
+                   args->grid, r.points, 100.0 * r.inBandFraction(), 1000.0 * r.medianAbsDistance,
+                   1000.0 * r.meanAbsDistance, 100.0 * r.withinOneCmFraction());
+        if (reference)
+            fmt::print("zero crossing: median {:.3f} mm from the sdf's ({} points moved onto it)\n",
+                       1000.0 * r.medianCrossingShift, r.crossingPoints);
     });
 }
 

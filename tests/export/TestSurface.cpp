@@ -46,6 +46,57 @@ double medianGradientNear(const openvdb::FloatGrid& grid, float band)
     return g[g.size() / 2];
 }
 
+/// A sphere of radius 0.3 m fused at 8 mm from 8 views around it.
+Scene fusedSphere()
+{
+    const Eigen::Vector3d centre(0.2, -0.1, 0.5);
+    Scene scene(0.008, 0.032);
+    TsdfIntegrator integrator(scene, FusionParams{});
+    for (int i = 0; i < 8; ++i) {
+        const double a = i * 2.0 * M_PI / 8.0;
+        const Eigen::Vector3d eye = centre + Eigen::Vector3d(1.2 * std::cos(a), 1.2 * std::sin(a), 0.3);
+        integrator.integrate(renderFrame(testCamera(), lookAt(eye, centre), sphereHit(centre, 0.3)));
+    }
+    integrator.flush();
+    return scene;
+}
+
+/// The zero crossings of @a surface against those of @a sdf along the edges between two voxels
+/// active in both: how far apart they are (voxels) where both cross, and how many edges only one crosses.
+struct CrossingComparison {
+    std::vector<double> shifts;
+    size_t onlyOne = 0;
+};
+
+CrossingComparison compareCrossings(const openvdb::FloatGrid& sdf, const openvdb::FloatGrid& surface)
+{
+    CrossingComparison out;
+    auto a = sdf.getConstAccessor();
+    auto b = surface.getConstAccessor();
+    for (auto it = sdf.cbeginValueOn(); it; ++it) {
+        float s0, s1;
+        if (!b.probeValue(it.getCoord(), s0)) continue;
+        for (int axis = 0; axis < 3; ++axis) {
+            openvdb::Coord next = it.getCoord();
+            next[axis] += 1;
+            float f1;
+            if (!a.probeValue(next, f1) || !b.probeValue(next, s1)) continue;
+            const bool fused = (*it < 0) != (f1 < 0), redistanced = (s0 < 0) != (s1 < 0);
+            if (fused != redistanced) ++out.onlyOne;
+            if (fused && redistanced) out.shifts.push_back(std::abs(*it / (*it - f1) - s0 / (s0 - s1)));
+        }
+    }
+    return out;
+}
+
+double quantile(std::vector<double> v, double q)
+{
+    if (v.empty()) return 0.0;
+    const auto at = v.begin() + static_cast<std::ptrdiff_t>(q * double(v.size() - 1));
+    std::nth_element(v.begin(), at, v.end());
+    return *at;
+}
+
 } // namespace
 
 TEST(Surface, RedistancingMakesTheGradientUnit)
@@ -57,6 +108,24 @@ TEST(Surface, RedistancingMakesTheGradientUnit)
     EXPECT_EQ(surface->getGridClass(), openvdb::GRID_LEVEL_SET);
     EXPECT_FLOAT_EQ(surface->background(), static_cast<float>(scene.truncation()));
     EXPECT_NEAR(medianGradientNear(*surface, 0.02f), 1.0, 0.1);
+}
+
+// The surface crosses zero where the fused distance does, on the very edges, and nowhere else
+// between observed voxels (not at the back of the band either).
+TEST(Surface, RedistancingKeepsTheFusedZeroCrossing)
+{
+    for (const Scene& scene : {fusedObliquePlane(), fusedSphere()}) {
+        const openvdb::FloatGrid::Ptr surface = redistancedSurface(scene);
+        EXPECT_EQ(surface->activeVoxelCount(), scene.sdf->activeVoxelCount());
+        const CrossingComparison c = compareCrossings(*scene.sdf, *surface);
+        ASSERT_GT(c.shifts.size(), 1000u);
+        EXPECT_EQ(c.onlyOne, 0u);
+        EXPECT_LT(quantile(c.shifts, 0.5), 0.02) << "voxels";
+        EXPECT_LT(quantile(c.shifts, 0.9), 0.15) << "voxels";
+        const double voxel = scene.voxelSize();
+        EXPECT_NEAR(medianGradientNear(*surface, static_cast<float>(voxel)), 1.0, 0.05);
+        for (auto it = surface->cbeginValueOn(); it; ++it) ASSERT_LE(std::abs(*it), static_cast<float>(scene.truncation()));
+    }
 }
 
 TEST(Surface, MeshIsWoundTowardsTheCamera)

@@ -29,9 +29,10 @@ double secondsSince(std::chrono::steady_clock::time_point t0)
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-SurfaceAccuracy measure(const openvdb::FloatGrid& grid, const SequenceReader& sequence)
+SurfaceAccuracy measure(const openvdb::FloatGrid& grid, const SequenceReader& sequence,
+                        const openvdb::FloatGrid* reference = nullptr)
 {
-    SurfaceAccuracyMeter meter(grid, 0.2, 4.0, 1);
+    SurfaceAccuracyMeter meter(grid, 0.2, 4.0, 1, reference);
     for (size_t i : FrameRange{0, 200, 10}.indices(sequence.size())) meter.addFrame(sequence.read(i));
     return meter.result();
 }
@@ -81,27 +82,33 @@ TEST(SevenScenesFusion, RedKitchen200FramesAccuracy)
 
     auto t = std::chrono::steady_clock::now();
     const SurfaceAccuracy raw = measure(*scene.sdf, *sequence);
-    std::printf("[ 7scenes ] sdf:     %zu points, %.1f%% in band, median |distance| %.2f mm, mean %.2f mm (%.2f s)\n",
+    std::printf("[ 7scenes ] sdf:     %zu points, %.1f%% in band, median |distance| %.2f mm, mean %.2f mm, %.1f%% within "
+                "1 cm (%.2f s)\n",
                 raw.points, 100.0 * raw.inBandFraction(), 1000.0 * raw.medianAbsDistance, 1000.0 * raw.meanAbsDistance,
-                secondsSince(t));
+                100.0 * raw.withinOneCmFraction(), secondsSince(t));
 
     t = std::chrono::steady_clock::now();
     const openvdb::FloatGrid::Ptr surface = redistancedSurface(scene);
     const double redistanceSeconds = secondsSince(t);
     t = std::chrono::steady_clock::now();
-    const SurfaceAccuracy redist = measure(*surface, *sequence);
-    std::printf("[ 7scenes ] surface: %zu points, %.1f%% in band, median |distance| %.2f mm, mean %.2f mm "
-                "(re-distancing %.2f s, measuring %.2f s)\n",
+    const SurfaceAccuracy redist = measure(*surface, *sequence, scene.sdf.get());
+    std::printf("[ 7scenes ] surface: %zu points, %.1f%% in band, median |distance| %.2f mm, mean %.2f mm, %.1f%% within "
+                "1 cm; zero crossing %.3f mm from the sdf's (re-distancing %.2f s, measuring %.2f s)\n",
                 redist.points, 100.0 * redist.inBandFraction(), 1000.0 * redist.medianAbsDistance,
-                1000.0 * redist.meanAbsDistance, redistanceSeconds, secondsSince(t));
+                1000.0 * redist.meanAbsDistance, 100.0 * redist.withinOneCmFraction(),
+                1000.0 * redist.medianCrossingShift, redistanceSeconds, secondsSince(t));
 
     // 20 frames of 640x480 with mostly valid depth.
     EXPECT_GT(raw.points, 20u * 640u * 480u / 2u);
     EXPECT_EQ(raw.points, redist.points);
     EXPECT_LE(raw.medianAbsDistance, 0.0046);
     EXPECT_GE(raw.inBandFraction(), 0.90);
-    EXPECT_LE(redist.medianAbsDistance, 0.0050);
-    EXPECT_GE(redist.inBandFraction(), 0.90);
+    // The surface keeps the fused zero crossing on every observed voxel (measured 0.041 mm); its
+    // values are distances, larger than the flattened TSDF's (measured 5.15 mm against 4.32).
+    EXPECT_EQ(redist.inBand, raw.inBand);
+    EXPECT_GT(redist.crossingPoints, raw.inBand * 9 / 10);
+    EXPECT_LE(redist.medianCrossingShift, 0.0001);
+    EXPECT_LE(redist.medianAbsDistance, 0.0055);
 
     size_t rawSamples = 0, redistSamples = 0;
     const double rawGrad = medianGradientNearSurface(*scene.sdf, &rawSamples);

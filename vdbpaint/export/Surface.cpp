@@ -2,56 +2,110 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/Palette.h"
+#include "vdbpaint/scene/ZeroCrossing.h"
 
 #include <fmt/format.h>
 #include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tree/LeafManager.h>
-#include <openvdb/util/Util.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
 
 namespace vdbpaint {
+
+namespace internal {
+
+/// The distance of voxel @a ijk (fused distance @a value) to the fused zero crossing, signed like
+/// @a value, or NaN when no observed face neighbour has the other sign. Newton steps onto the
+/// crossing of the trilinear interpolation give it (scene/ZeroCrossing.h), at most the distance to
+/// the nearest edge crossing; where they fail, the distance to the plane through the edge
+/// crossings (FastSweeping's InitSdf formula). Unobserved neighbours make no crossing.
+float distanceToCrossing(const openvdb::FloatGrid::ConstAccessor& fused, const openvdb::Coord& ijk, float value,
+                         float voxelSize)
+{
+    float sum = 0.0f, nearest = 1.0f;  // in voxels
+    bool crossed = false;
+    for (int axis = 0; axis < 3; ++axis) {
+        float t = 1.0f;
+        bool crossedHere = false;
+        for (int side = 0; side < 2; ++side) {
+            openvdb::Coord n = ijk;
+            n[axis] += side ? 1 : -1;
+            float neighbour;
+            if (!fused.probeValue(n, neighbour) || (neighbour < 0.0f) == (value < 0.0f)) continue;
+            t = std::min(t, value / (value - neighbour));
+            crossedHere = true;
+        }
+        if (!crossedHere) continue;
+        if (t <= 0.0f) return 0.0f;  // the voxel is on the crossing
+        crossed = true;
+        sum += 1.0f / (t * t);
+        nearest = std::min(nearest, t);
+    }
+    if (!crossed) return std::numeric_limits<float>::quiet_NaN();
+    float d = 1.0f / std::sqrt(sum);
+    if (const std::optional<openvdb::Vec3d> q = ontoZeroCrossing(fused, ijk.asVec3d()))
+        d = std::min(static_cast<float>((*q - ijk.asVec3d()).length()), nearest);
+    return value < 0.0f ? -d * voxelSize : d * voxelSize;
+}
+
+/// The fixed values of the sweep: a copy of @a sdf whose observed voxels next to a crossing hold
+/// distanceToCrossing() (active); the other observed voxels are inactive, +-@a trunc with the fused sign.
+openvdb::FloatGrid::Ptr sweepBoundary(const openvdb::FloatGrid& sdf, float trunc)
+{
+    openvdb::FloatGrid::Ptr boundary = sdf.deepCopy();
+    const float voxelSize = static_cast<float>(sdf.voxelSize()[0]);
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(boundary->tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+        const openvdb::FloatGrid::ConstAccessor fused = sdf.getConstAccessor();
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const float d = distanceToCrossing(fused, it.getCoord(), *it, voxelSize);
+            if (std::isnan(d)) {
+                it.setValue(*it < 0.0f ? -trunc : trunc);
+                it.setValueOff();
+            } else {
+                it.setValue(d);
+            }
+        }
+    });
+    return boundary;
+}
+
+/// Fast sweeping from sweepBoundary() over the observed voxels (the active voxels of @a sdf), clamped
+/// to +-@a trunc; null when no two observed neighbours differ in sign.
+openvdb::FloatGrid::Ptr sweptDistances(const openvdb::FloatGrid& sdf, float trunc)
+{
+    auto observed = openvdb::BoolGrid::create(false);
+    observed->tree().topologyUnion(sdf.tree());
+    observed->setTransform(sdf.transform().copy());
+    openvdb::tools::FastSweeping<openvdb::FloatGrid> sweeping;
+    if (!sweeping.initMask(*sweepBoundary(sdf, trunc), *observed) || sweeping.boundaryVoxelCount() == 0) return nullptr;
+    if (sweeping.sweepingVoxelCount() > 0) sweeping.sweep();
+    openvdb::FloatGrid::Ptr distances = sweeping.sdfGrid();
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(distances->tree());
+    leaves.foreach([trunc](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(openvdb::math::Clamp(*it, -trunc, trunc));
+    });
+    return distances;
+}
+
+} // namespace internal
 
 openvdb::FloatGrid::Ptr redistancedSurface(const Scene& scene)
 {
     const float trunc = static_cast<float>(scene.truncation());
-    const float bandVoxels = trunc / static_cast<float>(scene.voxelSize());
-    const TriangleMesh mesh = extractTriangleMesh(scene, false);
-    openvdb::FloatGrid::Ptr surface;
-    if (mesh.triangles.empty()) {
-        surface = openvdb::FloatGrid::create(trunc);
-    } else {
-        // Exact Euclidean distance to the fused zero crossing (meshToVolume wants index space)...
-        const openvdb::math::Transform& xform = *scene.transform();
-        std::vector<openvdb::Vec3s> indexPoints(mesh.points.size());
-        for (size_t i = 0; i < mesh.points.size(); ++i)
-            indexPoints[i] = openvdb::Vec3s(xform.worldToIndex(openvdb::Vec3d(mesh.points[i])));
-        const openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> indexMesh(indexPoints, mesh.triangles);
-        surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(indexMesh, xform, bandVoxels, bandVoxels,
-                                                                   openvdb::tools::UNSIGNED_DISTANCE_FIELD);
-        // ...signed like the fused distance. Voxels the cameras never saw have no sign: they are
-        // made inactive and take their sign from the signed flood fill below.
-        openvdb::tree::LeafManager<openvdb::FloatTree> leaves(surface->tree());
-        leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
-            openvdb::tree::ValueAccessor<const openvdb::FloatTree> fused(scene.sdf->tree());
-            for (auto it = leaf.beginValueOn(); it; ++it) {
-                float value;
-                if (!fused.probeValue(it.getCoord(), value)) {
-                    it.setValueOff();
-                    continue;
-                }
-                const float d = std::min(*it, trunc);
-                it.setValue(value < 0.0f ? -d : d);
-            }
-        });
-    }
+    openvdb::FloatGrid::Ptr surface = internal::sweptDistances(*scene.sdf, trunc);
+    if (!surface) surface = openvdb::FloatGrid::create(trunc);
+    // Voxels the cameras never saw are inactive and take their sign from the signed flood fill.
     openvdb::tools::changeLevelSetBackground(surface->tree(), trunc);
     openvdb::tools::signedFloodFill(surface->tree());
     surface->setTransform(scene.transform()->copy());
