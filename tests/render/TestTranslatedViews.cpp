@@ -59,7 +59,9 @@ TEST_P(TranslatedView, PicksSeesAndFusesAsTheOriginal)
 
     // Fusion continues the loaded scene: the second view lands in the same voxels.
     TsdfIntegrator(a, FusionParams{}).integrate(renderFrame(k, second, sphereAndWall()));
-    TsdfIntegrator(b, FusionParams{}).integrate(renderFrame(k, moved(second, offset), sphereAndWall()));
+    RgbdFrame movedView = renderFrame(k, second, sphereAndWall()); // the same depth, seen from the moved camera
+    movedView.cameraToWorld = moved(second, offset);
+    TsdfIntegrator(b, FusionParams{}).integrate(movedView);
     ASSERT_EQ(a.sdf->activeVoxelCount(), b.sdf->activeVoxelCount());
     auto bSdf = b.sdf->getConstAccessor();
     for (auto it = a.sdf->cbeginValueOn(); it; ++it) {

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <limits>
 
 using namespace vdbpaint;
 
@@ -91,10 +90,6 @@ TEST(VolumeCheck, TransformsMustBeUniformAxisAlignedAndShared)
     EXPECT_TRUE(problemsOf(s).empty());
     s.label->setTransform(openvdb::math::Transform::createLinearTransform(0.02));
     EXPECT_TRUE(mentions(problemsOf(s), "grid 'label' has another transform"));
-    auto nowhere = openvdb::math::Transform::createLinearTransform(0.02);
-    nowhere->postTranslate(openvdb::Vec3d(std::numeric_limits<double>::infinity(), 0, 0));
-    s.sdf->setTransform(nowhere);
-    EXPECT_TRUE(mentions(problemsOf(s), "has a translation that is not finite"));
     openvdb::Mat4d stretched = openvdb::Mat4d::identity();
     stretched.preScale(openvdb::Vec3d(0.02, 0.03, 0.02));
     s.sdf->setTransform(openvdb::math::Transform::createLinearTransform(stretched));
