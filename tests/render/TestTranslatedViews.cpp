@@ -77,7 +77,9 @@ TEST_P(TranslatedView, PicksSeesAndFusesAsTheOriginal)
     for (const auto& [u, v] : {std::pair{80.0, 60.0}, {20.5, 30.25}, {150.0, 100.0}, {100.0, 20.0}}) {
         const std::optional<Eigen::Vector3d> pa = va.pick(u, v), pb = vb.pick(u, v);
         ASSERT_EQ(pa.has_value(), pb.has_value()) << u << "," << v;
-        if (pa) EXPECT_LT((*pb - offset - *pa).norm(), 1e-4) << u << "," << v;
+        if (pa) {
+            EXPECT_LT((*pb - offset - *pa).norm(), 1e-4) << u << "," << v;
+        }
     }
     const auto seenA = va.visibleVoxels(a), seenB = vb.visibleVoxels(b);
     size_t seen = 0, differ = 0;
