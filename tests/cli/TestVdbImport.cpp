@@ -1,12 +1,12 @@
 // `vdbpaint import level_set.vdb`: a level set written by OpenVDB's own tools, with a translated
 // transform and a Houdini "Cd" colour grid, is labelled and exported back in place.
 #include "../CliRunner.h"
+#include "../scene/LevelSetFixtures.h"
 
 #include "vdbpaint/scene/Scene.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <openvdb/tools/LevelSetSphere.h>
 
 using namespace vdbpaint;
 using namespace vdbpaint::test;
@@ -17,22 +17,10 @@ namespace {
 const openvdb::Vec3d kOffset(-2.0, 0.37, 1.01);
 const openvdb::Vec3f kCentre(0.5f, 0.2f, 0.9f);
 
-/// A 0.3 m sphere at 2 cm voxels moved by kOffset, red for x below its centre and blue above.
+/// The sphere of LevelSetFixtures.h around kCentre, moved by kOffset, as "surface".
 void writeSphere(const fs::path& file)
 {
-    openvdb::FloatGrid::Ptr sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.3f, kCentre, 0.02f, 3.0f);
-    sphere->setName("surface");
-    openvdb::math::Transform::Ptr moved = sphere->transform().copy();
-    moved->postTranslate(kOffset);
-    sphere->setTransform(moved);
-    openvdb::Vec3fGrid::Ptr cd = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.0f));
-    cd->setName("Cd");
-    cd->setTransform(moved);
-    cd->tree().topologyUnion(sphere->tree());
-    for (auto it = cd->beginValueOn(); it; ++it)
-        it.setValue(moved->indexToWorld(it.getCoord()).x() < kCentre.x() + kOffset.x() ? openvdb::Vec3f(0.9f, 0.1f, 0.1f)
-                                                                                          : openvdb::Vec3f(0.1f, 0.1f, 0.9f));
-    writeVdbAtomically(file, {sphere, cd}, openvdb::MetaMap());
+    writeVdbAtomically(file, movedColouredSphere(kCentre, kOffset, "surface"), openvdb::MetaMap());
 }
 
 openvdb::GridBase::Ptr gridNamed(const fs::path& file, const std::string& name)

@@ -1,12 +1,12 @@
 // Level sets written by other tools (here OpenVDB's own createLevelSetSphere, as Houdini's VDB
 // from Polygons would) become scenes at their own voxels and transform, with their colour.
 #include "../TestData.h"
+#include "LevelSetFixtures.h"
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/scene/LevelSetImport.h"
 
 #include <gtest/gtest.h>
-#include <openvdb/tools/LevelSetSphere.h>
 
 using namespace vdbpaint;
 using namespace vdbpaint::test;
@@ -15,24 +15,10 @@ namespace fs = std::filesystem;
 namespace {
 
 const openvdb::Vec3d kOffset(0.013, 0.5, -0.25); ///< the transform's translation, metres
-const openvdb::Vec3f kCentre(1.2f, -0.4f, 0.7f), kRed(0.9f, 0.1f, 0.1f), kBlue(0.1f, 0.1f, 0.9f);
+const openvdb::Vec3f kCentre(1.2f, -0.4f, 0.7f);
 
-/// A sphere of 0.3 m at 2 cm voxels, moved by kOffset, and a "Cd" grid red for x below the centre.
-openvdb::GridPtrVec sphereGrids()
-{
-    openvdb::FloatGrid::Ptr sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.3f, kCentre, 0.02f, 3.0f);
-    sphere->setName("collision");
-    openvdb::math::Transform::Ptr moved = sphere->transform().copy();
-    moved->postTranslate(kOffset);
-    sphere->setTransform(moved);
-    openvdb::Vec3fGrid::Ptr cd = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.0f));
-    cd->setName("Cd");
-    cd->setTransform(moved);
-    cd->tree().topologyUnion(sphere->tree());
-    for (auto it = cd->beginValueOn(); it; ++it)
-        it.setValue(moved->indexToWorld(it.getCoord()).x() < kCentre.x() + kOffset.x() ? kRed : kBlue);
-    return {sphere, cd};
-}
+/// The sphere of LevelSetFixtures.h around kCentre, moved by kOffset, as "collision".
+openvdb::GridPtrVec sphereGrids() { return movedColouredSphere(kCentre, kOffset, "collision"); }
 
 void write(const fs::path& file, const openvdb::GridPtrVec& grids) { writeVdbAtomically(file, grids, openvdb::MetaMap()); }
 
@@ -73,7 +59,7 @@ TEST(LevelSetImport, ASphereFromOpenVdbKeepsItsVoxelsTransformAndColour)
     for (auto it = scene.sdf->cbeginValueOn(); it; ++it, ++checked) {
         const openvdb::Vec3d w = scene.transform()->indexToWorld(it.getCoord());
         ASSERT_NEAR(*it, (w - centre).length() - 0.3, 0.002) << "distances from the sphere in world space";
-        ASSERT_EQ(color.getValue(it.getCoord()), w.x() < centre.x() ? kRed : kBlue);
+        ASSERT_EQ(color.getValue(it.getCoord()), w.x() < centre.x() ? kSphereRed : kSphereBlue);
     }
     EXPECT_GT(checked, 10000u);
 }
