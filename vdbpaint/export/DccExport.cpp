@@ -60,6 +60,35 @@ std::vector<openvdb::FloatGrid::Ptr> probabilityGrids(const Scene& scene)
     return grids;
 }
 
+/// An 8-bit RGB colour as 0..1 floats.
+openvdb::Vec3s displayColor(const std::array<uint8_t, 3>& rgb) { return openvdb::Vec3s(rgb[0], rgb[1], rgb[2]) / 255.0f; }
+
+/// The label_color grid of dccGrids(): each voxel of @a label with a class (not 0) holds that
+/// class's display colour, RGB 0..1; the others are inactive, background 0.
+openvdb::Vec3SGrid::Ptr labelColorGrid(const openvdb::Int32Grid& label, const ClassTable& classes)
+{
+    std::array<openvdb::Vec3s, ClassTable::kMaxId + 1> palette;
+    for (int id = 0; id <= ClassTable::kMaxId; ++id) palette[size_t(id)] = displayColor(classes.colorOf(id));
+    openvdb::Vec3SGrid::Ptr grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    grid->tree().topologyUnion(label.tree());
+    grid->tree().voxelizeActiveTiles();
+    openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(grid->tree());
+    leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
+        const openvdb::Int32Tree::LeafNodeType* labels = label.tree().probeConstLeaf(leaf.origin());
+        const int32_t tile = labels ? 0 : label.tree().getValue(leaf.origin());
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const int32_t id = labels ? labels->getValue(it.pos()) : tile;
+            if (id == 0) it.setValueOff();
+            else it.setValue(id > 0 && id <= ClassTable::kMaxId ? palette[size_t(id)] : displayColor(classes.colorOf(id)));
+        }
+    });
+    openvdb::tools::pruneInactive(grid->tree());
+    grid->setName("label_color");
+    grid->setVectorType(openvdb::VEC_INVARIANT);
+    grid->setTransform(label.transform().copy());
+    return grid;
+}
+
 } // namespace
 
 openvdb::GridPtrVec dccGrids(const Scene& scene)
@@ -102,7 +131,7 @@ openvdb::GridPtrVec dccGrids(const Scene& scene)
     label->setTransform(scene.transform()->copy());
     label->setName("label");
 
-    openvdb::GridPtrVec grids{surface, density, color, label};
+    openvdb::GridPtrVec grids{surface, density, color, label, labelColorGrid(*label, scene.classes)};
     if (scene.labelQ)
         for (auto& prob : probabilityGrids(scene)) grids.push_back(prob);
     return grids;

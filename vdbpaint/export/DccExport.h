@@ -9,6 +9,9 @@
 ///   surface, empty beyond (a shell: a scan's flood-filled inside is unbounded).
 /// - "color"   Vec3fGrid: RGB 0..1 on the observed voxels.
 /// - "label"   Int32Grid: class id per observed voxel, 0 = unlabeled (all 0 until labels exist).
+/// - "label_color" Vec3SGrid: the class's display colour (ClassTable::colorOf, RGB 0..1) on each
+///   voxel with a label other than 0; the others inactive, background 0. For DCC shading: "label"
+///   must be read nearest-neighbour, while colours may be interpolated.
 /// - "prob_<class>" FloatGrid, fog-volume class, saved as half float: only when the scene has
 ///   mean-field marginals ("label_q"), one per class other than 0 that Q lists anywhere; the
 ///   class's probability in Q (quantised to 1/255), active where > 0, background 0. <class> is
@@ -28,7 +31,8 @@ struct DccExportOptions {
     std::string compression = "blosc"; ///< blosc | zip | none
 };
 
-/// Builds the DCC grids of @a scene (surface, density, color, label, then prob_* by class id).
+/// Builds the DCC grids of @a scene (surface, density, color, label, label_color, then prob_* by
+/// class id).
 openvdb::GridPtrVec dccGrids(const Scene& scene);
 
 /// Writes dccGrids() to @a file atomically and returns the names of the grids written, in order.

@@ -1,7 +1,6 @@
 #include "vdbpaint/export/Surface.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/core/Palette.h"
 #include "vdbpaint/scene/ZeroCrossing.h"
 
 #include <fmt/format.h>
@@ -199,10 +198,7 @@ void colorVerticesByLabel(TriangleMesh& mesh, const ClassTable& classes)
     if (mesh.labels.size() != mesh.points.size() || mesh.points.empty())
         throw InputError("the scene has no label grid to colour the mesh by (run label or predict first)");
     mesh.colors.resize(mesh.points.size());
-    for (size_t i = 0; i < mesh.points.size(); ++i) {
-        const ClassInfo* info = classes.find(mesh.labels[i]);
-        mesh.colors[i] = info ? info->color : defaultClassColor(mesh.labels[i]);
-    }
+    for (size_t i = 0; i < mesh.points.size(); ++i) mesh.colors[i] = classes.colorOf(mesh.labels[i]);
 }
 
 } // namespace vdbpaint

@@ -27,6 +27,12 @@ const ClassInfo* ClassTable::find(int id) const
     return it != mClasses.end() && it->id == id ? &*it : nullptr;
 }
 
+std::array<uint8_t, 3> ClassTable::colorOf(int id) const
+{
+    const ClassInfo* info = find(id);
+    return info ? info->color : defaultClassColor(id);
+}
+
 const ClassInfo* ClassTable::find(std::string_view name) const
 {
     auto it = std::find_if(mClasses.begin(), mClasses.end(), [&](const ClassInfo& c) { return c.name == name; });

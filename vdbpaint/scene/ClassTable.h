@@ -41,6 +41,8 @@ public:
 
     const std::vector<ClassInfo>& classes() const { return mClasses; } ///< sorted by id
     const ClassInfo* find(int id) const;
+    /// The display colour of class @a id: the table's, or defaultClassColor(id) for an id not in it.
+    std::array<uint8_t, 3> colorOf(int id) const;
     const ClassInfo* find(std::string_view name) const;
     bool contains(int id) const { return find(id) != nullptr; }
     int maxId() const { return mClasses.back().id; }
