@@ -3,6 +3,7 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/export/ClassMeshes.h"
 #include "vdbpaint/export/DccExport.h"
 #include "vdbpaint/export/Surface.h"
 
@@ -19,16 +20,35 @@ namespace vdbpaint::cli {
 namespace {
 
 struct ExportArgs {
-    std::string input, vdb, mesh, compression = "blosc", meshColor = "surface";
+    std::string input, vdb, mesh, meshPerClass, compression = "blosc", meshColor = "surface";
 };
+
+void writeClassMeshes(const ExportArgs& args, const Scene& scene)
+{
+    ClassMeshOptions options;
+    options.colorByLabel = args.meshColor == "label";
+    options.creator = versionString();
+    std::vector<std::string> written;
+    for (const ClassMesh& part : exportClassMeshes(scene, args.meshPerClass, options))
+        written.push_back(fmt::format("{} ({} triangles)", part.fileName, part.mesh.triangles.size()));
+    fmt::print("wrote {}: {}\n", args.meshPerClass, written.empty() ? "nothing, the mesh is empty" : fmt::format("{}", fmt::join(written, ", ")));
+}
 
 void runExport(const ExportArgs& args)
 {
-    if (args.vdb.empty() && args.mesh.empty()) throw InputError("export: give --vdb FILE and/or --mesh FILE");
+    if (args.vdb.empty() && args.mesh.empty() && args.meshPerClass.empty())
+        throw InputError("export: give --vdb FILE, --mesh FILE and/or --mesh-per-class DIR");
     if (!args.vdb.empty()) checkOutputPath(args.vdb, {".vdb"}, {args.input});
     if (!args.mesh.empty()) checkOutputPath(args.mesh, {".ply"}, {args.input});
     checkDistinctOutputs({args.vdb, args.mesh});
+    if (!args.meshPerClass.empty()) prepareOutputFolder(args.meshPerClass);
     const Scene scene = Scene::load(args.input);
+    const bool byLabel = args.meshColor == "label";
+    const auto needsLabels = [&](const char* option) {
+        if (!scene.label) throw InputError(fmt::format("{}: {} needs a label grid (run label or predict first)", args.input, option));
+    };
+    if (byLabel && !args.mesh.empty()) needsLabels("--mesh-color label");
+    if (!args.meshPerClass.empty()) needsLabels("--mesh-per-class");
     if (!args.vdb.empty()) {
         DccExportOptions options;
         options.compression = args.compression;
@@ -36,14 +56,13 @@ void runExport(const ExportArgs& args)
         fmt::print("wrote {} ({})\n", args.vdb, fmt::join(grids, ", "));
     }
     if (!args.mesh.empty()) {
-        const bool byLabel = args.meshColor == "label";
-        if (byLabel && !scene.label) throw InputError(fmt::format("{}: --mesh-color label needs a label grid (run label or predict first)", args.input));
         TriangleMesh mesh = extractTriangleMesh(scene, /*withColor=*/!byLabel); // label colours replace the fused ones
         if (byLabel) colorVerticesByLabel(mesh, scene.classes);
         writePly(args.mesh, mesh, versionString());
         fmt::print("wrote {} ({} vertices, {} triangles{})\n", args.mesh, mesh.points.size(), mesh.triangles.size(),
                    mesh.labels.empty() ? "" : ", per-vertex label");
     }
+    if (!args.meshPerClass.empty()) writeClassMeshes(args, scene);
 }
 
 } // namespace
@@ -51,14 +70,17 @@ void runExport(const ExportArgs& args)
 void addExportCommand(CLI::App& app)
 {
     auto args = std::make_shared<ExportArgs>();
-    CLI::App* cmd = app.add_subcommand("export", "Export a scene for DCC tools: a Houdini/Blender .vdb and/or a PLY mesh");
+    CLI::App* cmd = app.add_subcommand("export", "Export a scene for DCC tools: a Houdini/Blender .vdb, a PLY mesh and/or one PLY mesh per class");
     cmd->add_option("SCENE", args->input, "Scene volume from fuse, import, label or predict")->required();
-    cmd->add_option("--vdb", args->vdb, "Write surface (level set), density (fog), color, label grids (and prob_<class> fog grids when labelled) here");
+    cmd->add_option("--vdb", args->vdb, "Write surface (level set), density (fog), color, label and label_color grids (and prob_<class> fog grids when labelled) here");
     cmd->add_option("--mesh", args->mesh,
                     "Write a binary PLY triangle mesh here, with per-vertex colour, and per-vertex label (int 'label', "
                     "float 'scalar_label') when the scene is labelled");
+    cmd->add_option("--mesh-per-class", args->meshPerClass,
+                    "Write the labelled mesh as one binary PLY per class into this folder (created if missing): "
+                    "<class name>.ply, unlabelled.ply for label 0");
     cmd->add_option("--mesh-color", args->meshColor,
-                    "Vertex colours of the mesh: surface (the fused colour) or label (each class's display colour)")
+                    "Vertex colours of the meshes: surface (the fused colour) or label (each class's display colour)")
         ->check(CLI::IsMember({"surface", "label"}))
         ->capture_default_str();
     cmd->add_option("--compression", args->compression, "VDB compression: blosc, zip or none")

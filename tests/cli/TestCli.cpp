@@ -102,7 +102,7 @@ TEST(CliHelp, FuseHelpListsOptions)
 
 TEST(CliHelp, ExportAndSampleHelpListTheirOptions)
 {
-    expectHelpNames("export --help", {"--vdb", "--mesh", "--mesh-color", "--compression"});
+    expectHelpNames("export --help", {"--vdb", "--mesh", "--mesh-per-class", "--mesh-color", "--compression"});
     expectHelpNames("sample --help", {"--orbit-radius-scale", "--orbit-height-offset", "--orbit-phase", "--frames"});
 }
 

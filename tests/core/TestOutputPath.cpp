@@ -56,3 +56,21 @@ TEST(OutputPath, RefusesAnInputByPathOrThroughALink)
     EXPECT_THROW(checkDistinctOutputs({tmp.path / "a.png", "", tmp.path / "a.png"}), InputError);
     EXPECT_NO_THROW(checkDistinctOutputs({tmp.path / "a.png", "", tmp.path / "b.png"}));
 }
+
+TEST(OutputPath, AnOutputFolderIsCreatedUnlessAFileIsInTheWay)
+{
+    TempDir tmp;
+    prepareOutputFolder(tmp.path / "a" / "b");
+    EXPECT_TRUE(fs::is_directory(tmp.path / "a" / "b"));
+    prepareOutputFolder(tmp.path / "a" / "b");  // an existing folder is fine
+    { std::ofstream(tmp.path / "file") << "x"; }
+    for (const fs::path& dir : {tmp.path / "file", tmp.path / "file" / "below"}) {
+        try {
+            prepareOutputFolder(dir);
+            ADD_FAILURE() << "accepted " << dir;
+        } catch (const InputError& e) {
+            EXPECT_EQ(std::string(e.what()).rfind(dir.string() + ": ", 0), 0u) << e.what();
+        }
+    }
+    EXPECT_THROW(prepareOutputFolder(""), InputError);
+}

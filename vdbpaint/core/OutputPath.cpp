@@ -83,6 +83,19 @@ void checkOutputKind(const fs::path& output, const std::vector<std::string>& ext
                                          "(choose another output name)", output.string()));
 }
 
+void prepareOutputFolder(const fs::path& dir)
+{
+    if (dir.empty()) throw InputError("the output folder name is empty");
+    std::error_code ec;
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+        throw InputError(fmt::format("{}: is a file; give a folder for the output", dir.string()));
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir, ec))
+        throw InputError(fmt::format("{}: cannot create the output folder{}", dir.string(), ec ? ": " + ec.message() : ""));
+    if (::access(dir.c_str(), W_OK | X_OK) != 0)
+        throw InputError(fmt::format("{}: cannot write: the folder is not writable", dir.string()));
+}
+
 void checkDistinctOutputs(const std::vector<fs::path>& outputs)
 {
     for (size_t i = 0; i < outputs.size(); ++i)

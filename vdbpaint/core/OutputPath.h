@@ -26,6 +26,10 @@ void checkOutputPath(const std::filesystem::path& output, const std::vector<std:
 void checkOutputKind(const std::filesystem::path& output, const std::vector<std::string>& extensions,
                      const std::vector<std::filesystem::path>& inputs = {});
 
+/// Creates folder @a dir (and its parents) when missing, for outputs written into it.
+/// @throw InputError naming @a dir when it is a file, cannot be created or is not writable.
+void prepareOutputFolder(const std::filesystem::path& dir);
+
 /// @throw InputError when two of @a outputs are the same file (e.g. render's colour and labels images).
 void checkDistinctOutputs(const std::vector<std::filesystem::path>& outputs);
 
