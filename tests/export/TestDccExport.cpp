@@ -1,11 +1,15 @@
+#include "../CliRunner.h"
 #include "../label/LabelFixtures.h"
 #include "../TestData.h"
 
 #include "vdbpaint/export/DccExport.h"
+#include "vdbpaint/scene/ClassDistribution.h"
 
 #include <gtest/gtest.h>
 
 #include <map>
+#include <regex>
+#include <sstream>
 #include <string>
 
 using namespace vdbpaint;
@@ -77,4 +81,42 @@ TEST(DccExport, AnUnlabelledSceneHasAnEmptyLabelColorGrid)
     auto grids = gridsByName(std::make_shared<openvdb::GridPtrVec>(dccGrids(scene)));
     ASSERT_TRUE(grids.count("label_color"));
     EXPECT_EQ(grids["label_color"]->activeVoxelCount(), 0u);
+}
+
+// A reader other than ours: Debian's vdb_print (libopenvdb-tools) lists the exported grids with
+// their value types and classes.
+TEST(DccExport, VdbPrintListsTheGridsWithTheirTypes)
+{
+    if (run("command -v vdb_print >/dev/null 2>&1") != 0) {
+        if (inCi()) FAIL() << "CI=true but vdb_print (Debian package libopenvdb-tools) is missing";
+        GTEST_SKIP() << "vdb_print not found (apt-get install libopenvdb-tools); skipping";
+    }
+    TempDir tmp;
+    Scene scene = labelledPlane();
+    scene.labelQ = openvdb::Int64Grid::create(0);
+    ClassDistribution q;
+    q.classes = {1, 2, 0, 0};
+    q.quanta = {200, 55, 0, 0};
+    scene.labelQ->tree().setValueOn(openvdb::Coord(0, 0, 0), q.pack());
+    exportDccVdb(scene, tmp.path / "dcc.vdb");
+    ASSERT_EQ(run("vdb_print -l " + quote(tmp.path / "dcc.vdb") + " >" + quote(tmp.path / "print.txt") + " 2>&1"), 0);
+
+    // "Name: <grid>" opens a grid's block; its tree type ("Type: Tree_<value type>_5_4_3") and
+    // class ("class: level set") follow.
+    std::map<std::string, std::string> types, classes;
+    std::istringstream in(readText(tmp.path / "print.txt"));
+    std::string line, name;
+    while (std::getline(in, line)) {
+        std::smatch m;
+        if (std::regex_match(line, m, std::regex(R"(Name: (\S+))"))) name = m[1];
+        else if (std::regex_match(line, m, std::regex(R"(\s*Type: Tree_([a-z0-9]+)_5_4_3)"))) types[name] = m[1];
+        else if (std::regex_match(line, m, std::regex(R"(\s*class: (.+))"))) classes[name] = m[1];
+    }
+    const std::map<std::string, std::string> expected = {
+        {"surface", "float"}, {"density", "float"}, {"color", "vec3s"}, {"label", "int32"},
+        {"label_color", "vec3s"}, {"prob_chair", "float"}, {"prob_table", "float"}};
+    EXPECT_EQ(types, expected) << readText(tmp.path / "print.txt");
+    EXPECT_EQ(classes["surface"], "level set");
+    EXPECT_EQ(classes["density"], "fog volume");
+    EXPECT_EQ(classes["prob_chair"], "fog volume");
 }
