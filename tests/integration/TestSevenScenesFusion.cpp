@@ -103,8 +103,8 @@ TEST(SevenScenesFusion, RedKitchen200FramesAccuracy)
     EXPECT_EQ(raw.points, redist.points);
     EXPECT_LE(raw.medianAbsDistance, 0.0046);
     EXPECT_GE(raw.inBandFraction(), 0.90);
-    // The surface keeps the fused zero crossing on every observed voxel (measured 0.041 mm); its
-    // values are distances, larger than the flattened TSDF's (measured 5.15 mm against 4.32).
+    // The surface keeps the fused zero crossing on every observed voxel; its values are distances,
+    // larger than the flattened TSDF's (docs/performance.md, the exported surface).
     EXPECT_EQ(redist.inBand, raw.inBand);
     EXPECT_GT(redist.crossingPoints, raw.inBand * 9 / 10);
     EXPECT_LE(redist.medianCrossingShift, 0.0001);

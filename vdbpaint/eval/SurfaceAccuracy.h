@@ -10,8 +10,8 @@
 /// states its targets in.
 ///
 /// The sampled value is a distance only where the grid is a distance field (|grad| = 1): a fused
-/// TSDF's ramp is flatter (7-Scenes: median |grad| 0.72 near the surface), so its values are
-/// smaller than the distances. With a @c reference grid the meter also measures how far the
+/// TSDF's ramp is flatter where views disagree (docs/performance.md), so its values are smaller
+/// than the distances. With a @c reference grid the meter also measures how far the
 /// grid's zero crossing lies from the reference's: each in-band point is moved onto the
 /// reference's zero crossing (Newton steps on its trilinear interpolation) and the grid is
 /// sampled there; for a distance field that value is the distance between the two crossings.
