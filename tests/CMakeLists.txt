@@ -22,6 +22,9 @@ std::string viewerPath() { return \"${VDBPAINT_TEST_VIEWER}\"; }
 ")
 add_executable(vdbpaint_tests ${VDBPAINT_TEST_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/TestPaths.cpp)
 target_link_libraries(vdbpaint_tests PRIVATE vdbpaint GTest::gtest GTest::gtest_main)
+# The test code itself is light (the library it calls keeps -O3): -O1 compiles it in about two
+# thirds of the time, which keeps CI within its limit.
+target_compile_options(vdbpaint_tests PRIVATE -O1)
 add_dependencies(vdbpaint_tests vdbpaint_cli)
 if(VDBPAINT_BUILD_VIEWER)
   add_dependencies(vdbpaint_tests vdbpaint_viewer)

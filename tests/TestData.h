@@ -53,3 +53,13 @@ inline int run(const std::string& cmd)
             GTEST_SKIP() << "../shared/data/" << (sub) << " not found; skipping";                  \
         }                                                                                           \
     } while (0)
+
+/// Skips (or, under CI=true, fails) the current test when program @a tool, from Debian package
+/// @a package (which python_free_scripts/test.sh installs), is not on the PATH.
+#define VDBPAINT_REQUIRE_TOOL(tool, package)                                                        \
+    do {                                                                                            \
+        if (::vdbpaint::test::run(std::string("command -v ") + (tool) + " >/dev/null 2>&1") != 0) { \
+            if (::vdbpaint::test::inCi()) FAIL() << "CI=true but " << (tool) << " (Debian package " << (package) << ") is missing"; \
+            GTEST_SKIP() << (tool) << " not found (apt-get install " << (package) << "); skipping"; \
+        }                                                                                           \
+    } while (0)

@@ -24,6 +24,7 @@ namespace {
 struct FuseArgs {
     SequenceArgs seq;
     std::string output;
+    std::string into;
     double voxel = 0.006;
     double trunc = 0.0;
     double minDepth = 0.2, maxDepth = 4.0;
@@ -55,20 +56,33 @@ void readSequenceClasses(const std::filesystem::path& dir, Scene& scene)
     spdlog::info("{}: {} classes stored in the scene", file.string(), scene.classes.size());
 }
 
+/// A new scene of --voxel and --trunc, or the scene --into continues (its voxel size, truncation,
+/// transform, labels and every other grid kept).
+Scene startingScene(const FuseArgs& args)
+{
+    if (!args.into.empty()) {
+        Scene scene = Scene::load(args.into);
+        spdlog::info("{}: continuing its {} active voxels ({} m voxels, {} m truncation)", args.into,
+                     scene.activeVoxelCount(), scene.voxelSize(), scene.truncation());
+        return scene;
+    }
+    const double trunc = args.trunc > 0 ? args.trunc : 4.0 * args.voxel;
+    if (trunc < args.voxel)
+        throw InputError(fmt::format("--trunc {} m is less than one voxel ({} m): the band would have holes", trunc, args.voxel));
+    return Scene(args.voxel, trunc);
+}
+
 void runFuse(const FuseArgs& args)
 {
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
-    const double trunc = args.trunc > 0 ? args.trunc : 4.0 * args.voxel;
-    if (trunc < args.voxel)
-        throw InputError(fmt::format("--trunc {} m is less than one voxel ({} m): the band would have holes", trunc, args.voxel));
-    checkOutputPath(args.output, {".vdb"});
+    checkOutputPath(args.output, {".vdb"}, {args.into});
     const FrameRange range = parseFrameRange(args.seq.frames);
     auto sequence = openSequence(args.seq.dir, args.seq.options());
     spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
 
-    Scene scene(args.voxel, trunc);
+    Scene scene = startingScene(args);
     TsdfIntegrator integrator(scene, fusionParams(args));
     std::optional<LabelImageFusion> labels;
     FrameObserver observe;
@@ -111,8 +125,11 @@ void addFuseCommand(CLI::App& app)
     CLI::App* cmd = app.add_subcommand("fuse", "Fuse an RGB-D sequence into a TSDF volume (scene.vdb)");
     args->seq.add(*cmd);
     cmd->add_option("-o,--output", args->output, "Output scene volume (.vdb)")->required();
-    cmd->add_option("--voxel", args->voxel, "Voxel size, metres")->check(between(kMinVoxelSize, kMaxVoxelSize))->capture_default_str();
-    cmd->add_option("--trunc", args->trunc, "Truncation distance, metres, at least one voxel (default: 4 voxels)")->check(positive());
+    CLI::Option* voxel = cmd->add_option("--voxel", args->voxel, "Voxel size, metres")
+                             ->check(between(kMinVoxelSize, kMaxVoxelSize))
+                             ->capture_default_str();
+    CLI::Option* trunc =
+        cmd->add_option("--trunc", args->trunc, "Truncation distance, metres, at least one voxel (default: 4 voxels)")->check(positive());
     cmd->add_option("--min-depth", args->minDepth, "Ignore depth nearer than this, metres")->check(nonNegative())->capture_default_str();
     cmd->add_option("--max-depth", args->maxDepth, "Ignore depth farther than this, metres")->check(positive())->capture_default_str();
     cmd->add_option("--max-weight", args->maxWeight, "Cap of the accumulated weight per voxel (1-255)")
@@ -127,6 +144,13 @@ void addFuseCommand(CLI::App& app)
                   "Also fuse the ground-truth label images beside each depth image (frame-NNNNNN.label.png and "
                   ".instance.png, as 'vdbpaint sample' writes) into gt_label and gt_instance, for eval and "
                   "simulate-strokes; the folder's classes.txt becomes the scene's class table");
+    cmd->add_option("--into", args->into,
+                    "Continue this scene (.vdb, e.g. an earlier fuse or a level-set import): the frames are fused "
+                    "into its grids, with its voxel size, truncation and transform; its labels are kept")
+        ->check(CLI::ExistingFile)
+        ->excludes(voxel)
+        ->excludes(trunc)
+        ->excludes("--labels");
     cmd->callback([args] { runFuse(*args); });
 }
 

@@ -93,6 +93,8 @@ TEST_F(CliHostile, InvalidOptionsAreRefusedNamingTheOption)
     expectRefused("label s.vdb --strokes d.strokes -o out.vdb --theta-p inf", "--theta-p");
     expectRefused("import mesh.ply -o out.vdb --neighbours 1000000", "--neighbours");
     expectRefused("fuse seq -o out.vdb --max-memory 2X", "--max-memory");
+    expectRefused("fuse seq -o out.vdb --into s.vdb --voxel 0.02", "--voxel");
+    expectRefused("fuse seq -o out.vdb --into missing.vdb", "--into");
     expectRefused("bogus s.vdb", "'bogus' is not a vdbpaint command");
 }
 
@@ -114,6 +116,7 @@ TEST_F(CliHostile, AnOutputThatIsAnInputIsRefusedAndTheInputKept)
     expectRefused("predict s.vdb --model m.forest -o m.forest", "m.forest", {"m.forest"});
     expectRefused("train l.vdb -o l.vdb", "l.vdb", {"l.vdb"});
     expectRefused("simulate-strokes s.vdb -o l.vdb", "l.vdb", {"l.vdb"});
+    expectRefused("fuse seq --into s.vdb -o s.vdb", "s.vdb: is also an input", {"s.vdb"});
     expectRefused("fuse seq -o seq/frame-000003.depth.png", "seq/frame-000003.depth.png", {"seq/frame-000003.depth.png"});
 }
 

@@ -110,6 +110,19 @@ double differingPixels(const fs::path& a, const fs::path& b, int tolerance)
     return double(cv::countNonZero(perPixel > tolerance)) / double(perPixel.total());
 }
 
+/// Copies sequence folder @a from to @a to with every camera pose moved by @a offset metres.
+void writeTranslatedSequence(const fs::path& from, const fs::path& to, const Eigen::Vector3d& offset)
+{
+    fs::copy(from, to, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+    for (const auto& entry : fs::directory_iterator(to)) {
+        const std::string name = entry.path().filename().string();
+        if (name.size() < 9 || name.compare(name.size() - 9, 9, ".pose.txt") != 0) continue;
+        Pose pose = readPose(entry.path());
+        pose.pretranslate(offset);
+        writePose(entry.path(), pose);
+    }
+}
+
 /// Runs `vdbpaint ARGS` in @a dir; false (and a failure showing its output) when it fails.
 bool runs(const fs::path& dir, const std::string& args, const std::string& tag)
 {
@@ -132,6 +145,8 @@ protected:
         ASSERT_TRUE(runs(dir->path, "export la.vdb --vdb ea.vdb --mesh ma.ply", "export"));
         ASSERT_TRUE(runs(dir->path, "render la.vdb --pose room/frame-000003.pose.txt --size 160x120 -o ca.png --labels ka.png",
                          "render"));
+        ASSERT_TRUE(runs(dir->path, "fuse room --frames 0:4 --voxel 0.04 -o first.vdb", "fuse-first"));
+        ASSERT_TRUE(runs(dir->path, "fuse room --frames 4:8 --into first.vdb -o ca.vdb", "fuse-into"));
     }
     static void TearDownTestSuite() { dir.reset(); }
 
@@ -178,6 +193,17 @@ void TranslatedScene::expectSameAsTheOriginal(const openvdb::Vec3d& offset)
     // Not voxel for voxel: the floor height, a float, rounds differently once moved, and voxels whose
     // height lies on a split's threshold go the other way (0.4-0.6 % of them).
     EXPECT_LT(double(differingVoxels(*pa, *pb)), 0.01 * double(pa->activeVoxelCount())) << "the forest sees the same features";
+
+    // Fusion continuing the moved scene from the moved cameras makes the moved continuation.
+    writeTranslated(d / "first.vdb", d / "first-b.vdb", offset);
+    writeTranslatedSequence(d / "room", d / "room-b", shift);
+    ASSERT_TRUE(runs(d, "fuse room-b --frames 4:8 --into first-b.vdb -o cb.vdb", "fuse-into-b"));
+    const auto fa = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ca.vdb", "sdf"));
+    const auto fb = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "cb.vdb", "sdf"));
+    ASSERT_TRUE(fa && fb);
+    EXPECT_GT(fa->activeVoxelCount(), gridNamed(d / "first.vdb", "sdf")->activeVoxelCount()) << "the frames added voxels";
+    EXPECT_LT(largestDifference(*fa, *fb), 1e-4f) << "the continued fusion is the same, voxel for voxel";
+    EXPECT_TRUE(fb->transform().indexToWorld(openvdb::Vec3d(0)).eq(offset, 1e-9));
 
     ASSERT_TRUE(runs(d, "export lb.vdb --vdb eb.vdb --mesh mb.ply", "export-b"));
     const auto sa = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ea.vdb", "surface"));

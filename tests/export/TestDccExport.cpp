@@ -87,10 +87,7 @@ TEST(DccExport, AnUnlabelledSceneHasAnEmptyLabelColorGrid)
 // their value types and classes.
 TEST(DccExport, VdbPrintListsTheGridsWithTheirTypes)
 {
-    if (run("command -v vdb_print >/dev/null 2>&1") != 0) {
-        if (inCi()) FAIL() << "CI=true but vdb_print (Debian package libopenvdb-tools) is missing";
-        GTEST_SKIP() << "vdb_print not found (apt-get install libopenvdb-tools); skipping";
-    }
+    VDBPAINT_REQUIRE_TOOL("vdb_print", "libopenvdb-tools");
     TempDir tmp;
     Scene scene = labelledPlane();
     scene.labelQ = openvdb::Int64Grid::create(0);
