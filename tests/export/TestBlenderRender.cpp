@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 using namespace vdbpaint;
@@ -43,17 +44,14 @@ Scene quadrantSphere(const fs::path& dir)
     return scene;
 }
 
-/// The pixels of @a image (BGR) whose chromaticity is that of @a rgb, brighter than black.
+/// The pixels of @a image (BGR) within 8 levels of @a rgb in every channel: the file's view
+/// transform is Raw, so an opaque, emitting voxel shows its label_color unchanged.
 int pixelsOfColour(const cv::Mat& image, const std::array<uint8_t, 3>& rgb)
 {
-    const cv::Vec3f want = cv::Vec3f(rgb[0], rgb[1], rgb[2]) / float(rgb[0] + rgb[1] + rgb[2]);
+    const cv::Vec3b bgr(rgb[2], rgb[1], rgb[0]);
     int count = 0;
-    for (auto it = image.begin<cv::Vec3b>(); it != image.end<cv::Vec3b>(); ++it) {
-        const float sum = float((*it)[0]) + (*it)[1] + (*it)[2];
-        if (sum < 60) continue;
-        const cv::Vec3f got = cv::Vec3f((*it)[2], (*it)[1], (*it)[0]) / sum;
-        count += cv::norm(got - want) < 0.08;
-    }
+    for (auto it = image.begin<cv::Vec3b>(); it != image.end<cv::Vec3b>(); ++it)
+        count += std::abs((*it)[0] - bgr[0]) <= 8 && std::abs((*it)[1] - bgr[1]) <= 8 && std::abs((*it)[2] - bgr[2]) <= 8;
     return count;
 }
 
@@ -72,12 +70,12 @@ TEST(BlenderRender, TheExportRendersInItsClassColours)
     const cv::Mat image = cv::imread((tmp.path / "render_1.png").string(), cv::IMREAD_COLOR);
     ASSERT_FALSE(image.empty()) << readText(tmp.path / "blender.log");
 
-    // The camera looks from the south-east, above: it sees the east, south and cap classes whole
-    // and the edges of north and west.
+    // The camera looks from the south-east, above: it sees the east, south and cap classes, each
+    // over thousands of the 240x180 pixels, and the edges of north and west.
     int coloursSeen = 0;
     for (const ClassInfo& info : kSphereClasses) {
         const int pixels = pixelsOfColour(image, info.color);
-        coloursSeen += pixels > 200;
+        coloursSeen += pixels > 1000;
         RecordProperty(info.name, pixels);
     }
     EXPECT_GE(coloursSeen, 3) << "fewer than three class colours in " << (tmp.path / "render_1.png");
