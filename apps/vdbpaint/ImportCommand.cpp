@@ -29,6 +29,7 @@ struct ImportArgs {
     std::string output;
     std::string classes;
     std::string grid;
+    std::string into;
     double voxel = 0.02;
     double trunc = 0.0;
     std::vector<double> viewpoint;
@@ -76,7 +77,12 @@ Imported importPlyFile(const ImportArgs& args, const ClassTable& classes)
     spdlog::info("importing at {} m voxels, {} m truncation", params.voxelSize, params.truncation);
     const std::string what = fmt::format("{} points ({} triangles)", scan.points.size(), scan.triangles.size());
     try {
-        return {importScan(scan, params), what};
+        if (args.into.empty()) return {importScan(scan, params), what};
+        Scene scene = Scene::load(args.into);
+        spdlog::info("{}: merging into its {} active voxels ({} m voxels, {} m truncation)", args.into, scene.activeVoxelCount(),
+                     scene.voxelSize(), scene.truncation());
+        importScanInto(scan, params, scene);
+        return {std::move(scene), what + " into " + args.into};
     } catch (const InputError& e) {
         throw InputError(fmt::format("{}: {}", args.scan, e.what()));
     }
@@ -88,6 +94,8 @@ Imported importVdbFile(const ImportArgs& args, const ClassTable&)
     if (!args.plyOnly.empty())
         throw InputError(fmt::format("{} apply to a PLY scan; a VDB's grids set its voxel size and band ({})",
                                      fmt::join(args.plyOnly, ", "), args.scan));
+    if (!args.into.empty())
+        throw InputError(fmt::format("--into merges a PLY scan; a level set is a scene of its own ({})", args.scan));
     LevelSetSource source;
     Scene scene = importLevelSet(args.scan, LevelSetImportParams{args.grid}, &source);
     const openvdb::Vec3d o = scene.indexOrigin();
@@ -122,13 +130,13 @@ void runImport(ImportArgs& args)
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
     const Importer importer = importerFor(args.scan);
-    checkOutputPath(args.output, {".vdb"}, {args.scan, args.classes});
+    checkOutputPath(args.output, {".vdb"}, {args.scan, args.classes, args.into});
     // Read the class table first: a bad one should fail before the long part.
     ClassTable classes;
     if (!args.classes.empty()) classes = ClassTable::read(args.classes);
     Imported imported = importer(args, classes);
     Scene& scene = imported.scene;
-    scene.classes = classes;
+    if (!args.classes.empty() || args.into.empty()) scene.classes = classes; // --into keeps the scene's unless given
     scene.save(args.output);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print("imported {} at {:.6g} m voxels: {} active voxels, {:.1f} MiB, {} gt-labelled voxels, {:.2f} s -> {}\n", imported.what,
@@ -152,11 +160,19 @@ void addImportCommand(CLI::App& app)
     cmd->add_option("--classes", args->classes, "Class table (lines 'id name [r g b]') stored in the scene");
     cmd->add_option("--grid", args->grid, "VDB input: the level set's grid name (default: its one level set, else 'surface' or 'sdf')");
     CLI::Option_group* ply = cmd->add_option_group("PLY input");
-    ply->add_option("--voxel", args->voxel, "Voxel size, metres (2 cm suits scans with points 1-3 cm apart)")
-        ->check(positive())
-        ->capture_default_str();
-    ply->add_option("--trunc", args->trunc, "Truncation distance, metres, 1 to 12 voxels (default: 4 voxels, 0.08 at 2 cm)")
-        ->check(positive());
+    CLI::Option* voxel = ply->add_option("--voxel", args->voxel, "Voxel size, metres (2 cm suits scans with points 1-3 cm apart)")
+                             ->check(positive())
+                             ->capture_default_str();
+    CLI::Option* trunc =
+        ply->add_option("--trunc", args->trunc, "Truncation distance, metres, 1 to 12 voxels (default: 4 voxels, 0.08 at 2 cm)")
+            ->check(positive());
+    cmd->add_option("--into", args->into,
+                    "PLY input: merge the scan into this scene (.vdb) instead of making a new one: its voxel size, truncation "
+                    "and transform; sdf and colour are weighted means of both, ground truth added where the scene has none, "
+                    "labels kept")
+        ->check(CLI::ExistingFile)
+        ->excludes(voxel)
+        ->excludes(trunc);
     ply->add_option("--viewpoint", args->viewpoint,
                     "x,y,z in metres that estimated normals face (default: the centre of the scan's bounding box)")
         ->delimiter(',');

@@ -123,6 +123,23 @@ void writeTranslatedSequence(const fs::path& from, const fs::path& to, const Eig
     }
 }
 
+/// An ascii PLY of a 0.6 m square of points about 1 cm apart at height 0.5 m, normals up, moved by
+/// @a offset. No point lies a whole or half number of voxels from a voxel centre: a patch's reach
+/// ends at 2.5 voxels, and a voxel exactly there would be in or out by rounding.
+void writePlanePly(const fs::path& file, const Eigen::Vector3d& offset)
+{
+    std::ofstream out(file);
+    out.precision(17);
+    out << "ply\nformat ascii 1.0\nelement vertex " << 61 * 61
+        << "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+           "end_header\n";
+    for (int i = 0; i <= 60; ++i)
+        for (int j = 0; j <= 60; ++j) {
+            const Eigen::Vector3d p = Eigen::Vector3d(-0.2963 + 0.0101 * i, -0.3029 + 0.0099 * j, 0.5071) + offset;
+            out << float(p.x()) << " " << float(p.y()) << " " << float(p.z()) << " 0 0 1\n";
+        }
+}
+
 /// Runs `vdbpaint ARGS` in @a dir; false (and a failure showing its output) when it fails.
 bool runs(const fs::path& dir, const std::string& args, const std::string& tag)
 {
@@ -147,6 +164,8 @@ protected:
                          "render"));
         ASSERT_TRUE(runs(dir->path, "fuse room --frames 0:4 --voxel 0.04 -o first.vdb", "fuse-first"));
         ASSERT_TRUE(runs(dir->path, "fuse room --frames 4:8 --into first.vdb -o ca.vdb", "fuse-into"));
+        writePlanePly(dir->path / "plane.ply", Eigen::Vector3d::Zero());
+        ASSERT_TRUE(runs(dir->path, "import plane.ply --into la.vdb -o ia.vdb", "import-into"));
     }
     static void TearDownTestSuite() { dir.reset(); }
 
@@ -204,6 +223,18 @@ void TranslatedScene::expectSameAsTheOriginal(const openvdb::Vec3d& offset)
     EXPECT_GT(fa->activeVoxelCount(), gridNamed(d / "first.vdb", "sdf")->activeVoxelCount()) << "the frames added voxels";
     EXPECT_LT(largestDifference(*fa, *fb), 1e-4f) << "the continued fusion is the same, voxel for voxel";
     EXPECT_TRUE(fb->transform().indexToWorld(openvdb::Vec3d(0)).eq(offset, 1e-9));
+
+    // A scan imported into the moved scene, itself moved, makes the moved merge; labels are kept.
+    writePlanePly(d / "plane-b.ply", shift);
+    ASSERT_TRUE(runs(d, "import plane-b.ply --into lb.vdb -o ib.vdb", "import-into-b"));
+    const auto ia = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ia.vdb", "sdf"));
+    const auto ib = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ib.vdb", "sdf"));
+    ASSERT_TRUE(ia && ib);
+    EXPECT_GT(ia->activeVoxelCount(), gridNamed(d / "la.vdb", "sdf")->activeVoxelCount()) << "the scan added voxels";
+    EXPECT_LT(largestDifference(*ia, *ib), 1e-4f) << "the merged scan is the same, voxel for voxel";
+    const auto kept = openvdb::gridPtrCast<openvdb::Int32Grid>(gridNamed(d / "ib.vdb", "label"));
+    ASSERT_TRUE(kept);
+    EXPECT_EQ(differingVoxels(*lb, *kept), 0u) << "importing into a labelled scene keeps its labels";
 
     ASSERT_TRUE(runs(d, "export lb.vdb --vdb eb.vdb --mesh mb.ply", "export-b"));
     const auto sa = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ea.vdb", "surface"));

@@ -289,6 +289,49 @@ TEST(ScanImport, SameGridsForAnyNumberOfThreads)
     }
 }
 
+TEST(ScanImport, ImportingIntoASceneIsImportingBothScansAtOnce)
+{
+    ScanData all = sphereCloud(Eigen::Vector3d(0.05, 0, 0), 0.3, 12000), even, odd;
+    for (size_t i = 0; i < all.points.size(); ++i) {
+        all.normals.push_back((all.points[i] - Eigen::Vector3f(0.05f, 0, 0)).normalized());
+        all.labels.push_back(i % 2 ? 2 : 1);
+        ScanData& half = i % 2 ? odd : even;
+        half.points.push_back(all.points[i]);
+        half.normals.push_back(all.normals[i]);
+        half.colors.push_back(all.colors[i]);
+        half.labels.push_back(all.labels[i]);
+    }
+    const Scene once = importScan(all, params(0.01));
+    Scene merged = importScan(even, params(0.01));
+    merged.label = merged.createLabelGrid("label");
+    merged.label->tree().setValueOn(openvdb::Coord(30, 0, 0), 7);
+    const openvdb::Int32Grid::Ptr evenTruth = merged.gtLabel->deepCopy();
+    importScanInto(odd, params(0.05), merged); // the scene's 1 cm voxels, not 5 cm
+
+    ASSERT_EQ(merged.activeVoxelCount(), once.activeVoxelCount());
+    const double trunc = merged.truncation();
+    auto sdf = merged.sdf->getConstAccessor();
+    auto weight = merged.weight->getConstAccessor(), weightOnce = once.weight->getConstAccessor();
+    auto color = merged.color->getConstAccessor(), colorOnce = once.color->getConstAccessor();
+    size_t compared = 0;
+    for (auto it = once.sdf->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord ijk = it.getCoord();
+        ASSERT_TRUE(sdf.isValueOn(ijk)) << ijk;
+        EXPECT_NEAR(weight.getValue(ijk), weightOnce.getValue(ijk), 1e-4 * weightOnce.getValue(ijk)) << ijk;
+        if (std::abs(*it) > 0.9 * trunc || std::abs(sdf.getValue(ijk)) > 0.9 * trunc) continue; // the clamp
+        ++compared;
+        ASSERT_NEAR(sdf.getValue(ijk), *it, 1e-6) << ijk;
+        ASSERT_LT((color.getValue(ijk) - colorOnce.getValue(ijk)).length(), 1e-4f) << ijk;
+    }
+    EXPECT_GT(compared, once.activeVoxelCount() / 2);
+    EXPECT_EQ(merged.label->activeVoxelCount(), 1u) << "labels are kept";
+    EXPECT_EQ(merged.label->tree().getValue(openvdb::Coord(30, 0, 0)), 7);
+    ASSERT_TRUE(merged.gtLabel);
+    EXPECT_GE(merged.gtLabel->activeVoxelCount(), evenTruth->activeVoxelCount());
+    auto truth = merged.gtLabel->getConstAccessor();
+    for (auto it = evenTruth->cbeginValueOn(); it; ++it) ASSERT_EQ(truth.getValue(it.getCoord()), *it) << "the scene's truth wins";
+}
+
 TEST(ScanImport, BadScansAndParametersAreInputErrors)
 {
     ScanData scan = planeCloud(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d::UnitZ(), 0.2, 0.01);

@@ -8,6 +8,8 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <nanoflann.hpp>
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tree/LeafManager.h>
 #include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -589,20 +591,38 @@ void validate(const ScanData& scan, const ImportParams& p)
 
 } // namespace internal
 
-Scene importScan(const ScanData& scan, const ImportParams& params)
+namespace internal {
+
+namespace {
+
+/// @a scene's voxel size, truncation and transform, with no voxels and no other grids.
+Scene emptyLike(const Scene& scene)
 {
-    using namespace internal;
+    Scene blank = scene; // shares the transform
+    blank.sdf = scene.sdf->copyWithNewTree();
+    blank.weight = scene.weight->copyWithNewTree();
+    blank.color = scene.color->copyWithNewTree();
+    blank.label = blank.userLabel = blank.gtLabel = blank.gtInstance = blank.forestLabel = blank.segment = nullptr;
+    blank.labelQ = nullptr;
+    return blank;
+}
+
+/// Steps 1-4 of the header into @a scene, which is empty and sets the voxels.
+void splatScan(const ScanData& scan, const ImportParams& params, Scene& scene)
+{
     validate(scan, params);
+    const openvdb::Vec3d o = scene.indexOrigin();
+    const Eigen::Vector3f origin(float(o.x()), float(o.y()), float(o.z()));
     Eigen::Vector3f lo = scan.points[0], hi = scan.points[0];
     for (const Eigen::Vector3f& p : scan.points) {
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
     }
-    const double reach = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+    const double reach = std::max((lo - origin).cwiseAbs().maxCoeff(), (hi - origin).cwiseAbs().maxCoeff());
     const double limit = double(kMaxLeafIndex) * kLeafDim * params.voxelSize;
     if (reach > limit)
-        throw InputError(fmt::format("the scan reaches {:.1f} m from the origin; at {} m voxels the grid ends at {:.1f} m", reach,
-                                     params.voxelSize, limit));
+        throw InputError(fmt::format("the scan reaches {:.1f} m from the grid's origin; at {} m voxels the grid ends at {:.1f} m",
+                                     reach, params.voxelSize, limit));
     checkImportMemory(scan, params);
     const Eigen::Vector3f viewpoint = params.viewpoint ? params.viewpoint->cast<float>() : Eigen::Vector3f(0.5f * (lo + hi));
 
@@ -611,12 +631,71 @@ Scene importScan(const ScanData& scan, const ImportParams& params)
     if (!scan.triangles.empty())
         spdlog::info("{} triangles sampled with {} points at most {} m apart", scan.triangles.size(),
                      samples.size() - scan.points.size(), 0.5 * params.voxelSize);
-
-    Scene scene(params.voxelSize, params.truncation);
     splatSamples(samples, !scan.colors.empty(), scene);
     scene.gtLabel = voteGrid(samples, &SurfaceSample::label, !scan.labels.empty(), scene, "gt_label");
     scene.gtInstance = voteGrid(samples, &SurfaceSample::instance, !scan.instances.empty(), scene, "gt_instance");
+}
+
+/// Each voxel of @a from's sdf merged into @a into: sdf and colour their weight-weighted means,
+/// weights summed. Topology first (serially), then leaf by leaf in parallel: each task writes
+/// only the leaves at its own @a from leaf's origin.
+void mergeObservations(Scene& into, const Scene& from)
+{
+    into.sdf->tree().topologyUnion(from.sdf->tree());
+    into.weight->tree().topologyUnion(from.weight->tree());
+    into.color->tree().topologyUnion(from.color->tree());
+    openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(from.sdf->tree());
+    leaves.foreach([&](const openvdb::FloatTree::LeafNodeType& sdfB, size_t) {
+        const openvdb::Coord origin = sdfB.origin();
+        const auto* weightB = from.weight->tree().probeConstLeaf(origin);
+        const auto* colorB = from.color->tree().probeConstLeaf(origin);
+        auto* sdfA = into.sdf->tree().probeLeaf(origin);
+        auto* weightA = into.weight->tree().probeLeaf(origin);
+        auto* colorA = into.color->tree().probeLeaf(origin);
+        for (auto it = sdfB.cbeginValueOn(); it; ++it) {
+            const openvdb::Index i = it.pos();
+            const float wa = weightA->getValue(i), wb = weightB->getValue(i), w = wa + wb;
+            sdfA->setValueOn(i, (wa * sdfA->getValue(i) + wb * *it) / w);
+            weightA->setValueOn(i, w);
+            if (!colorB || !colorB->isValueOn(i)) continue;
+            const float wc = colorA->isValueOn(i) ? wa : 0.0f;
+            colorA->setValueOn(i, (wc * colorA->getValue(i) + wb * colorB->getValue(i)) / (wc + wb));
+        }
+    });
+}
+
+/// @a into's ground-truth grid with @a from's values where it has none.
+openvdb::Int32Grid::Ptr mergedGroundTruth(const openvdb::Int32Grid::Ptr& into, const openvdb::Int32Grid::Ptr& from)
+{
+    if (!from) return into;
+    if (!into) return from;
+    openvdb::Int32Grid::Ptr merged = from->deepCopy();
+    openvdb::tools::compReplace(*merged, *into); // into's active values win
+    merged->setName(into->getName());
+    return merged;
+}
+
+} // namespace
+
+} // namespace internal
+
+Scene importScan(const ScanData& scan, const ImportParams& params)
+{
+    Scene scene(params.voxelSize, params.truncation);
+    internal::splatScan(scan, params, scene);
     return scene;
+}
+
+void importScanInto(const ScanData& scan, ImportParams params, Scene& scene)
+{
+    using namespace internal;
+    params.voxelSize = scene.voxelSize();
+    params.truncation = scene.truncation();
+    Scene staged = emptyLike(scene);
+    splatScan(scan, params, staged);
+    mergeObservations(scene, staged);
+    scene.gtLabel = mergedGroundTruth(scene.gtLabel, staged.gtLabel);
+    scene.gtInstance = mergedGroundTruth(scene.gtInstance, staged.gtInstance);
 }
 
 } // namespace vdbpaint

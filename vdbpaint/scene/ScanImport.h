@@ -68,6 +68,15 @@ constexpr int kMaxNormalNeighbours = 1000;
 /// too large for the voxel size.
 Scene importScan(const ScanData& scan, const ImportParams& params);
 
+/// Splats @a scan onto @a scene's voxels (its voxel size, truncation and transform, any
+/// translation included; @a params' voxelSize and truncation are not used) and merges it with what
+/// the scene observed: per voxel the weighted means of sdf and colour, weights summed, as if the
+/// scene's observations and the scan's samples had been splatted together (exactly so for a scene
+/// imported from a scan, away from the +-truncation clamp). Ground truth is added where the scene
+/// has none; labels, user labels and every other grid are kept, and new voxels are unlabelled.
+/// @throw InputError as importScan does.
+void importScanInto(const ScanData& scan, ImportParams params, Scene& scene);
+
 namespace internal {
 
 /// Reach of a sample's patch across its normal, voxels: gaps up to 5 voxels wide between points
