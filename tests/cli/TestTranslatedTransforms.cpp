@@ -96,6 +96,20 @@ float largestDifference(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b
     return worst;
 }
 
+/// The sdf of @a grown has more voxels than @a before's, and that of @a moved (whose transform
+/// starts at @a offset) is the same, voxel for voxel: in @a dir, the files of fusion or import into
+/// a scene and into the same scene moved.
+void expectSameGrowth(const fs::path& dir, const std::string& before, const std::string& grown, const std::string& moved,
+                      const openvdb::Vec3d& offset)
+{
+    const auto a = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(dir / grown, "sdf"));
+    const auto b = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(dir / moved, "sdf"));
+    ASSERT_TRUE(a && b);
+    EXPECT_GT(a->activeVoxelCount(), gridNamed(dir / before, "sdf")->activeVoxelCount()) << grown << " added no voxel to " << before;
+    EXPECT_LT(largestDifference(*a, *b), 1e-4f) << moved << " is not " << grown << " moved, voxel for voxel";
+    EXPECT_TRUE(b->transform().indexToWorld(openvdb::Vec3d(0)).eq(offset, 1e-9));
+}
+
 /// Share of pixels that differ by more than @a tolerance in any channel.
 double differingPixels(const fs::path& a, const fs::path& b, int tolerance)
 {
@@ -217,21 +231,12 @@ void TranslatedScene::expectSameAsTheOriginal(const openvdb::Vec3d& offset)
     writeTranslated(d / "first.vdb", d / "first-b.vdb", offset);
     writeTranslatedSequence(d / "room", d / "room-b", shift);
     ASSERT_TRUE(runs(d, "fuse room-b --frames 4:8 --into first-b.vdb -o cb.vdb", "fuse-into-b"));
-    const auto fa = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ca.vdb", "sdf"));
-    const auto fb = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "cb.vdb", "sdf"));
-    ASSERT_TRUE(fa && fb);
-    EXPECT_GT(fa->activeVoxelCount(), gridNamed(d / "first.vdb", "sdf")->activeVoxelCount()) << "the frames added voxels";
-    EXPECT_LT(largestDifference(*fa, *fb), 1e-4f) << "the continued fusion is the same, voxel for voxel";
-    EXPECT_TRUE(fb->transform().indexToWorld(openvdb::Vec3d(0)).eq(offset, 1e-9));
+    expectSameGrowth(d, "first.vdb", "ca.vdb", "cb.vdb", offset);
 
     // A scan imported into the moved scene, itself moved, makes the moved merge; labels are kept.
     writePlanePly(d / "plane-b.ply", shift);
     ASSERT_TRUE(runs(d, "import plane-b.ply --into lb.vdb -o ib.vdb", "import-into-b"));
-    const auto ia = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ia.vdb", "sdf"));
-    const auto ib = openvdb::gridPtrCast<openvdb::FloatGrid>(gridNamed(d / "ib.vdb", "sdf"));
-    ASSERT_TRUE(ia && ib);
-    EXPECT_GT(ia->activeVoxelCount(), gridNamed(d / "la.vdb", "sdf")->activeVoxelCount()) << "the scan added voxels";
-    EXPECT_LT(largestDifference(*ia, *ib), 1e-4f) << "the merged scan is the same, voxel for voxel";
+    expectSameGrowth(d, "la.vdb", "ia.vdb", "ib.vdb", offset);
     const auto kept = openvdb::gridPtrCast<openvdb::Int32Grid>(gridNamed(d / "ib.vdb", "label"));
     ASSERT_TRUE(kept);
     EXPECT_EQ(differingVoxels(*lb, *kept), 0u) << "importing into a labelled scene keeps its labels";
