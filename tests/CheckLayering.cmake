@@ -6,7 +6,8 @@
 #   2 scene                 the grids of a scene and their storage formats
 #   3 fusion, render,       TSDF fusion; ray casting and the surface view; the surface
 #     segment               over-segmentation
-#   4 label                 user labels, strokes, mean-field (the enclose gesture ray-casts)
+#   4 label, track          user labels, strokes, mean-field (the enclose gesture ray-casts);
+#                           camera tracking against the fused model, trajectories
 #   5 learn                 features, the forest, its predictions
 #   6 eval, export, sample  evaluation, export, synthetic scenes
 #   7 session               the interactive painting session
@@ -15,7 +16,7 @@
 # Usage: cmake -DSOURCE_DIR=<repository root> -P CheckLayering.cmake
 # Exits non-zero, naming each file and include at fault, when a rule is broken.
 
-set(layers core=0 io=1 scene=2 fusion=3 render=3 segment=3 label=4 learn=5 eval=6 export=6 sample=6 session=7)
+set(layers core=0 io=1 scene=2 fusion=3 render=3 segment=3 label=4 track=4 learn=5 eval=6 export=6 sample=6 session=7)
 
 if(NOT SOURCE_DIR)
   message(FATAL_ERROR "CheckLayering.cmake: pass -DSOURCE_DIR=<repository root>")

@@ -8,6 +8,8 @@
 #include "vdbpaint/fusion/LabelImageFusion.h"
 #include "vdbpaint/fusion/SequenceFusion.h"
 #include "vdbpaint/scene/ClassTable.h"
+#include "vdbpaint/track/TrackedFusion.h"
+#include "vdbpaint/track/Trajectory.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -34,6 +36,8 @@ struct FuseArgs {
     bool noColor = false;
     bool carve = false;
     bool labels = false;
+    bool track = false;
+    std::string posesOut;
 };
 
 FusionParams fusionParams(const FuseArgs& args)
@@ -72,15 +76,90 @@ Scene startingScene(const FuseArgs& args)
     return Scene(args.voxel, trunc);
 }
 
+TrackingParams trackingParams(const FuseArgs& args)
+{
+    TrackingParams params;
+    params.minDepth = args.minDepth;
+    params.maxDepth = args.maxDepth;
+    return params;
+}
+
+/// What either way of fusing gives the summary and --poses-out.
+struct FusionOutcome {
+    size_t fused = 0;
+    size_t skipped = 0;
+    double medianIntegrationMs = 0.0;
+    double flushMs = 0.0;
+    Trajectory trajectory; ///< the fused frames' poses
+};
+
+/// Fuses at the sequence's own poses (fusion/SequenceFusion.h), keeping the poses of the fused frames.
+FusionOutcome fuseAtSequencePoses(const FuseArgs& args, const SequenceReader& sequence, const FrameRange& range,
+                                  TsdfIntegrator& integrator, const FrameObserver& observe)
+{
+    FusionOutcome outcome;
+    const std::vector<size_t> indices = range.indices(sequence.size());
+    std::optional<Pose> pending; // the pose of the frame being integrated
+    ProgressBar bar("fusing");
+    const auto report = fuseSequence(
+        sequence, range, integrator, args.strict,
+        [&](size_t done, size_t total, double ms) {
+            if (ms >= 0 && pending) {
+                const std::optional<double> time = sequence.timestamp(indices[done - 1]);
+                outcome.trajectory.push_back({time ? *time : double(indices[done - 1]), *pending});
+            }
+            pending.reset();
+            bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped");
+        },
+        [&](const RgbdFrame& frame) {
+            if (observe) observe(frame);
+            pending = frame.cameraToWorld;
+        });
+    bar.finish();
+    outcome.fused = report.fused;
+    outcome.skipped = report.skipped.size();
+    outcome.medianIntegrationMs = report.medianIntegrationMs();
+    outcome.flushMs = report.flushMs;
+    return outcome;
+}
+
+/// Fuses while tracking the camera (track/TrackedFusion.h).
+FusionOutcome fuseTracking(const FuseArgs& args, const SequenceReader& sequence, const FrameRange& range,
+                           const Scene& scene, TsdfIntegrator& integrator, const FrameObserver& observe)
+{
+    ProgressBar bar("tracking");
+    const TrackedFusionReport report = fuseSequenceTracked(
+        sequence, range, scene, integrator, trackingParams(args), args.strict,
+        [&](size_t done, size_t total, double ms) { bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped"); },
+        observe);
+    bar.finish();
+    const size_t damaged = report.skipped.size() - report.lost - report.withoutDepth;
+    fmt::print("tracked {} frames: {} lost, {} without valid depth, {} damaged; median tracking {:.1f} ms/frame\n",
+               report.fused, report.lost, report.withoutDepth, damaged, TrackedFusionReport::median(report.trackingMs));
+    FusionOutcome outcome;
+    outcome.fused = report.fused;
+    outcome.skipped = report.skipped.size();
+    outcome.medianIntegrationMs = TrackedFusionReport::median(report.integrationMs);
+    outcome.flushMs = report.flushMs;
+    outcome.trajectory = report.trajectory;
+    return outcome;
+}
+
 void runFuse(const FuseArgs& args)
 {
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
     checkOutputPath(args.output, {".vdb"}, {args.into});
+    if (!args.posesOut.empty()) {
+        checkOutputPath(args.posesOut, {}, {args.into});
+        checkDistinctOutputs({args.output, args.posesOut});
+    }
     const FrameRange range = parseFrameRange(args.seq.frames);
     auto sequence = openSequence(args.seq.dir, args.seq.options());
     spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
+    const bool track = args.track || !sequence->hasPoses();
+    if (!args.track && track) spdlog::info("{}: the sequence has no camera poses: tracking the camera (--track)", args.seq.dir);
 
     Scene scene = startingScene(args);
     TsdfIntegrator integrator(scene, fusionParams(args));
@@ -92,14 +171,10 @@ void runFuse(const FuseArgs& args)
         observe = [&](const RgbdFrame& frame) { labels->addFrame(frame); };
     }
 
-    ProgressBar bar("fusing");
-    const auto report = fuseSequence(
-        *sequence, range, integrator, args.strict,
-        [&](size_t done, size_t total, double ms) { bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped"); },
-        observe);
-    bar.finish();
-    spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", report.flushMs);
-    if (report.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args.seq.dir));
+    const FusionOutcome outcome = track ? fuseTracking(args, *sequence, range, scene, integrator, observe)
+                                        : fuseAtSequencePoses(args, *sequence, range, integrator, observe);
+    spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", outcome.flushMs);
+    if (outcome.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args.seq.dir));
     if (scene.activeVoxelCount() == 0)
         throw InputError(fmt::format("{}: no voxel was observed: no depth lies within --min-depth {} and --max-depth {} m",
                                      args.seq.dir, args.minDepth, args.maxDepth));
@@ -109,14 +184,17 @@ void runFuse(const FuseArgs& args)
                      scene.gtLabel->activeVoxelCount(), scene.gtInstance->activeVoxelCount());
     }
     scene.save(args.output);
+    if (!args.posesOut.empty()) {
+        writeTumTrajectory(args.posesOut, outcome.trajectory);
+        spdlog::info("{}: {} camera-to-world poses (TUM format)", args.posesOut, outcome.trajectory.size());
+    }
     const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
     const auto voxels = scene.activeVoxelCount();
     fmt::print("fused {} frames ({} skipped), {} active voxels, {:.1f} MiB ({:.1f} B/voxel), median integration "
                "{:.2f} ms/frame -> {}\n",
-               report.fused, report.skipped.size(), voxels, mib, voxels ? double(scene.memoryBytes()) / double(voxels) : 0.0,
-               report.medianIntegrationMs(), args.output);
+               outcome.fused, outcome.skipped, voxels, mib, voxels ? double(scene.memoryBytes()) / double(voxels) : 0.0,
+               outcome.medianIntegrationMs, args.output);
 }
-
 } // namespace
 
 void addFuseCommand(CLI::App& app)
@@ -136,7 +214,7 @@ void addFuseCommand(CLI::App& app)
         ->check(between(1.0, 255.0))
         ->capture_default_str();
     cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
-    cmd->add_flag("--strict", args->strict, "Stop at the first damaged frame (exit non-zero, write nothing)");
+    cmd->add_flag("--strict", args->strict, "Stop at the first damaged frame, frame without valid depth (--track) or lost frame (exit non-zero, write nothing)");
     cmd->add_flag("--no-color", args->noColor, "Do not fuse colour");
     cmd->add_flag("--carve", args->carve,
                   "Also update free space more than one truncation in front of the surface (within band leaves)");
@@ -151,6 +229,13 @@ void addFuseCommand(CLI::App& app)
         ->excludes(voxel)
         ->excludes(trunc)
         ->excludes("--labels");
+    cmd->add_flag("--track", args->track,
+                  "Track the camera against the model being fused (frame-to-model ICP) instead of using the "
+                  "sequence's poses; automatic for a sequence without poses. The first frame starts the model at its "
+                  "pose (the identity without poses); lost frames are skipped and counted");
+    cmd->add_option("--poses-out", args->posesOut,
+                    "Write the camera-to-world pose of each fused frame (tracked, or the sequence's own) in TUM "
+                    "format: 't tx ty tz qx qy qz qw', t the timestamp (TUM) or the frame index");
     cmd->callback([args] { runFuse(*args); });
 }
 

@@ -126,3 +126,26 @@ TEST(RedwoodReader, IntrinsicsOptionOverridesPrimesense)
     EXPECT_EQ(f.intrinsics.width, 640);
     EXPECT_EQ(f.intrinsics.height, 480);
 }
+
+TEST(RedwoodReader, FolderWithoutTrajectoryIsASequenceWithoutPoses)
+{
+    VDBPAINT_REQUIRE_DATA("formats");
+    TempDir tmp;
+    makeRedwoodFolder(tmp.path, 3, "");
+    fs::remove(tmp.path / "trajectory.log");
+    const auto seq = openSequence(tmp.path);
+    EXPECT_EQ(seq->format(), "redwood");
+    EXPECT_FALSE(seq->hasPoses());
+    ASSERT_EQ(seq->size(), 3u);
+    const RgbdFrame f = seq->read(2);
+    EXPECT_TRUE(f.cameraToWorld.isApprox(Pose::Identity()));
+    EXPECT_FALSE(f.color.empty());
+    EXPECT_FALSE(seq->timestamp(2).has_value());
+}
+
+TEST(RedwoodReader, DepthFolderAloneIsNotDetected)
+{
+    TempDir tmp;
+    fs::create_directories(tmp.path / "depth");
+    EXPECT_THROW(openSequence(tmp.path), InputError);
+}

@@ -201,3 +201,31 @@ TEST(SevenScenesReader, DamagedDepthIsReportedBeforeDamagedColour)
         ASSERT_EQ(both.rfind((tmp.path / "frame-000000.depth.png").string() + ": ", 0), 0u) << both;
     }
 }
+
+TEST(SevenScenesReader, FolderWithoutPoseFilesIsASequenceWithoutPoses)
+{
+    VDBPAINT_REQUIRE_DATA("7scenes-redkitchen");
+    TempDir tmp;
+    copyRedKitchenFrame(tmp.path, 5);
+    fs::remove(tmp.path / "frame-000000.pose.txt");
+    const auto seq = openSequence(tmp.path);
+    EXPECT_FALSE(seq->hasPoses());
+    const RgbdFrame f = seq->read(0);
+    EXPECT_TRUE(f.cameraToWorld.isApprox(Pose::Identity()));
+    EXPECT_EQ(f.depth.cols, 640);
+    EXPECT_TRUE(openSequence(redKitchen())->hasPoses());
+}
+
+TEST(SevenScenesReader, OneMissingPoseFileAmongOthersIsAFrameErrorNamingIt)
+{
+    VDBPAINT_REQUIRE_DATA("7scenes-redkitchen");
+    TempDir tmp;
+    copyRedKitchenFrame(tmp.path, 5);
+    for (const char* part : {".depth.png", ".color.jpg"})
+        fs::copy_file(redKitchen() / (std::string("frame-000006") + part), tmp.path / (std::string("frame-000001") + part));
+    const auto seq = openSequence(tmp.path);
+    EXPECT_TRUE(seq->hasPoses());
+    EXPECT_NO_THROW(seq->read(0));
+    const std::string msg = messageOf<FrameError>([&] { seq->read(1); });
+    EXPECT_PRED2(contains, msg, (tmp.path / "frame-000001.pose.txt").string());
+}

@@ -115,12 +115,24 @@ TEST(TumReader, NonRotationQuaternionIsFrameErrorNamingTheLine)
     EXPECT_PRED2(contains, msg, (tmp.path / "groundtruth.txt").string() + ":4:"); // after 2 comment lines
 }
 
-TEST(TumReader, MissingGroundtruthIsInputErrorNamingIt)
+TEST(TumReader, MissingGroundtruthGivesASequenceWithoutPosesAndTimestamps)
 {
     VDBPAINT_REQUIRE_DATA("formats");
     TempDir tmp;
     makeTumFolder(tmp.path, kGroundtruth);
     fs::remove(tmp.path / "groundtruth.txt");
-    const std::string msg = messageOf<InputError>([&] { openSequence(tmp.path); });
-    EXPECT_PRED2(contains, msg, (tmp.path / "groundtruth.txt").string());
+    const auto seq = openSequence(tmp.path);
+    EXPECT_FALSE(seq->hasPoses());
+    ASSERT_EQ(seq->size(), 2u); // the third depth frame has no colour image
+    EXPECT_TRUE(seq->read(1).cameraToWorld.isApprox(Pose::Identity()));
+    ASSERT_TRUE(seq->timestamp(1).has_value());
+    EXPECT_DOUBLE_EQ(*seq->timestamp(1), 2.0);
+}
+
+TEST(TumReader, SequenceWithGroundtruthHasPoses)
+{
+    VDBPAINT_REQUIRE_DATA("formats");
+    TempDir tmp;
+    makeTumFolder(tmp.path, kGroundtruth);
+    EXPECT_TRUE(openSequence(tmp.path)->hasPoses());
 }

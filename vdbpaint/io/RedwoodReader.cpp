@@ -73,6 +73,7 @@ public:
     std::string format() const override { return "redwood"; }
     size_t size() const override { return mDepth.size(); }
     std::string frameName(size_t index) const override { return mDepth.at(index).string(); }
+    bool hasPoses() const override { return !mTrajectoryFile.empty(); }
 
     RgbdFrame read(size_t index) const override
     {
@@ -90,22 +91,36 @@ private:
     std::vector<fs::path> mDepth;        ///< depth/ sorted by name, one per frame
     std::vector<fs::path> mColor;        ///< image/ or color/ sorted by name, paired by position
     std::vector<Eigen::Matrix4d> mPoses; ///< trajectory.log entries in file order, one per frame
-    fs::path mTrajectoryFile;
+    fs::path mTrajectoryFile;            ///< empty in a sequence without poses (identity entries)
     Intrinsics mIntrinsics;
     double mDepthScale;
 };
 
 } // namespace
 
-bool detectRedwood(const fs::path& dir) { return isFolder(dir / "depth") && isFile(dir / "trajectory.log"); }
+bool detectRedwood(const fs::path& dir)
+{
+    // Without trajectory.log a depth/ folder beside image/ or color/ is enough; TUM's folders are
+    // depth/ and rgb/ with depth.txt.
+    if (!isFolder(dir / "depth")) return false;
+    if (isFile(dir / "trajectory.log")) return true;
+    return (isFolder(dir / "image") || isFolder(dir / "color")) && !isFile(dir / "depth.txt");
+}
 
 std::unique_ptr<SequenceReader> openRedwood(const fs::path& dir, const SequenceOptions& opts)
 {
     std::vector<fs::path> depth = listFiles(dir / "depth", kDepthExtensions);
     const fs::path colorDir = isFolder(dir / "image") ? dir / "image" : dir / "color";
     std::vector<fs::path> color = listFiles(colorDir, kColorExtensions);
-    const fs::path trajectoryFile = dir / "trajectory.log";
-    std::vector<Eigen::Matrix4d> poses = readTrajectoryLog(trajectoryFile);
+    fs::path trajectoryFile = dir / "trajectory.log";
+    std::vector<Eigen::Matrix4d> poses;
+    if (isFile(trajectoryFile)) {
+        poses = readTrajectoryLog(trajectoryFile);
+    } else {
+        spdlog::info("{}: no trajectory.log: a sequence without camera poses", dir.string());
+        trajectoryFile.clear();
+        poses.assign(depth.size(), Eigen::Matrix4d::Identity());
+    }
 
     const size_t frameCount = std::min(depth.size(), poses.size());
     if (depth.size() != poses.size())

@@ -88,11 +88,11 @@ const std::vector<SequenceFormat>& sequenceFormats()
 {
     static const std::vector<SequenceFormat> formats = {
         {"7scenes",
-         "Microsoft 7-Scenes: frame-NNNNNN.depth.{png|exr}, frame-NNNNNN.color.{jpg|png}, frame-NNNNNN.pose.txt",
+         "Microsoft 7-Scenes: frame-NNNNNN.depth.{png|exr}, frame-NNNNNN.color.{jpg|png}, frame-NNNNNN.pose.txt (optional)",
          internal::detectSevenScenes, internal::openSevenScenes},
-        {"redwood", "Redwood / ICL-NUIM / Open3D: depth/, image/ or color/, trajectory.log", internal::detectRedwood,
+        {"redwood", "Redwood / ICL-NUIM / Open3D: depth/, image/ or color/, trajectory.log (optional)", internal::detectRedwood,
          internal::openRedwood},
-        {"tum", "TUM RGB-D: rgb.txt, depth.txt, groundtruth.txt", internal::detectTum, internal::openTum},
+        {"tum", "TUM RGB-D: rgb.txt, depth.txt, groundtruth.txt (optional)", internal::detectTum, internal::openTum},
     };
     return formats;
 }

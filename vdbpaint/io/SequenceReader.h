@@ -11,6 +11,7 @@
 /// @endcode
 ///
 /// Layouts (docs/formats.md gives depth scale, invalid value and pose direction):
+/// (the pose files are optional: without them hasPoses() is false and the poses are to be tracked)
 /// - "7scenes":  frame-NNNNNN.depth.{png|exr}, frame-NNNNNN.color.{jpg|png} (optional),
 ///               frame-NNNNNN.pose.txt (camera-to-world, row-major 4x4), camera-intrinsics.txt
 ///               (3x3 K; without it the "kinect" preset). Frames ordered by NNNNNN. PNG depth in mm.
@@ -58,6 +59,12 @@ public:
     virtual RgbdFrame read(size_t index) const = 0;
     /// A short name for frame @a index (its depth file), for messages.
     virtual std::string frameName(size_t index) const = 0;
+    /// False for a sequence stored without camera poses (a 7-Scenes layout without pose files, TUM
+    /// without groundtruth.txt, a Redwood folder without trajectory.log): read() then gives the
+    /// identity pose, and the poses are to be tracked (track/TrackedFusion.h).
+    virtual bool hasPoses() const { return true; }
+    /// The capture time of frame @a index in seconds, where the layout records one (TUM).
+    virtual std::optional<double> timestamp(size_t /*index*/) const { return std::nullopt; }
 };
 
 /// One row of the format table.

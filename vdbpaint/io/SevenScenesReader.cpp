@@ -61,18 +61,20 @@ Intrinsics readIntrinsicsFile(const fs::path& file)
 
 class SevenScenesReader final : public SequenceReader {
 public:
-    SevenScenesReader(std::vector<SevenScenesFrame> frames, Intrinsics intrinsics, double depthScale)
-        : mFrames(std::move(frames)), mIntrinsics(intrinsics), mDepthScale(depthScale)
+    SevenScenesReader(std::vector<SevenScenesFrame> frames, Intrinsics intrinsics, double depthScale, bool hasPoses)
+        : mFrames(std::move(frames)), mIntrinsics(intrinsics), mDepthScale(depthScale), mHasPoses(hasPoses)
     {
     }
 
     std::string format() const override { return "7scenes"; }
     size_t size() const override { return mFrames.size(); }
     std::string frameName(size_t index) const override { return mFrames.at(index).depth.string(); }
+    bool hasPoses() const override { return mHasPoses; }
 
     RgbdFrame read(size_t index) const override
     {
         const SevenScenesFrame& f = mFrames.at(index);
+        if (!mHasPoses) return loadFrame(f.depth, f.color, mDepthScale, mIntrinsics, Pose::Identity());
         Pose pose;
         try {
             pose = readPoseFile(f.pose);
@@ -86,6 +88,7 @@ private:
     std::vector<SevenScenesFrame> mFrames; ///< sorted by frame number
     Intrinsics mIntrinsics;
     double mDepthScale;
+    bool mHasPoses; ///< some frame has a pose file; then every frame needs one
 };
 
 } // namespace
@@ -105,6 +108,7 @@ std::unique_ptr<SequenceReader> openSevenScenes(const fs::path& dir, const Seque
     for (const fs::directory_entry& entry : fs::directory_iterator(dir)) names.insert(entry.path().filename().string());
 
     std::vector<SevenScenesFrame> frames;
+    bool hasPoses = false;
     for (const std::string& name : names) {
         const long number = depthFrameNumber(name);
         if (number < 0) continue;
@@ -115,6 +119,7 @@ std::unique_ptr<SequenceReader> openSevenScenes(const fs::path& dir, const Seque
         for (const char* ext : {".color.jpg", ".color.png"})
             if (f.color.empty() && names.count(stem + ext)) f.color = dir / (stem + ext);
         f.pose = dir / (stem + ".pose.txt");
+        hasPoses = hasPoses || names.count(stem + ".pose.txt") > 0;
         frames.push_back(std::move(f));
     }
     std::stable_sort(frames.begin(), frames.end(),
@@ -129,6 +134,9 @@ std::unique_ptr<SequenceReader> openSevenScenes(const fs::path& dir, const Seque
         frames.erase(duplicates, frames.end());
     }
 
+    if (!hasPoses && !frames.empty())
+        spdlog::info("{}: no frame-NNNNNN.pose.txt files: a sequence without camera poses", dir.string());
+
     Intrinsics intrinsics;
     const fs::path intrinsicsFile = dir / "camera-intrinsics.txt";
     if (opts.intrinsics) intrinsics = *opts.intrinsics;
@@ -139,7 +147,8 @@ std::unique_ptr<SequenceReader> openSevenScenes(const fs::path& dir, const Seque
                      "--intrinsics or --camera to change)", dir.string());
     }
 
-    return std::make_unique<SevenScenesReader>(std::move(frames), intrinsics, depthScale(opts, kSevenScenesDepthScale));
+    return std::make_unique<SevenScenesReader>(std::move(frames), intrinsics, depthScale(opts, kSevenScenesDepthScale),
+                                               hasPoses);
 }
 
 } // namespace vdbpaint::internal

@@ -45,7 +45,7 @@ bool parseNumber(const std::string& text, double& value)
 std::vector<TimedLine> readTimedLines(const fs::path& file, size_t fieldCount)
 {
     std::ifstream in(file);
-    if (!in) throw InputError(fmt::format("{}: cannot open (the TUM layout needs rgb.txt, depth.txt and groundtruth.txt)",
+    if (!in) throw InputError(fmt::format("{}: cannot open (the TUM layout needs rgb.txt and depth.txt, and groundtruth.txt for poses)",
                                           file.string()));
     skipByteOrderMark(in);
     std::vector<TimedLine> lines;
@@ -88,9 +88,10 @@ struct TumPose {
 };
 
 struct TumFrame {
+    double time = 0.0; ///< of the depth image, seconds
     fs::path depth;
     fs::path color;
-    TumPose pose;
+    TumPose pose;      ///< unused in a sequence without groundtruth.txt
 };
 
 /// @throw FrameError naming groundtruth.txt and the line for a non-finite or non-rotation pose.
@@ -118,6 +119,7 @@ Pose toPose(const TumPose& p, const fs::path& groundtruthFile)
 
 class TumReader final : public SequenceReader {
 public:
+    /// @a groundtruthFile empty: a sequence without poses.
     TumReader(std::vector<TumFrame> frames, fs::path groundtruthFile, Intrinsics intrinsics, double depthScale)
         : mFrames(std::move(frames)), mGroundtruthFile(std::move(groundtruthFile)), mIntrinsics(intrinsics),
           mDepthScale(depthScale)
@@ -127,11 +129,14 @@ public:
     std::string format() const override { return "tum"; }
     size_t size() const override { return mFrames.size(); }
     std::string frameName(size_t index) const override { return mFrames.at(index).depth.string(); }
+    bool hasPoses() const override { return !mGroundtruthFile.empty(); }
+    std::optional<double> timestamp(size_t index) const override { return mFrames.at(index).time; }
 
     RgbdFrame read(size_t index) const override
     {
         const TumFrame& f = mFrames.at(index);
-        return loadFrame(f.depth, f.color, mDepthScale, mIntrinsics, toPose(f.pose, mGroundtruthFile));
+        const Pose pose = hasPoses() ? toPose(f.pose, mGroundtruthFile) : Pose::Identity();
+        return loadFrame(f.depth, f.color, mDepthScale, mIntrinsics, pose);
     }
 
 private:
@@ -149,29 +154,38 @@ std::unique_ptr<SequenceReader> openTum(const fs::path& dir, const SequenceOptio
 {
     const std::vector<TimedLine> depthLines = readTimedLines(dir / "depth.txt", 1);
     const std::vector<TimedLine> rgbLines = readTimedLines(dir / "rgb.txt", 1);
-    const fs::path groundtruthFile = dir / "groundtruth.txt";
-    const std::vector<TimedLine> poseLines = readTimedLines(groundtruthFile, 7);
+    fs::path groundtruthFile = dir / "groundtruth.txt";
+    const bool hasPoses = isFile(groundtruthFile);
+    std::vector<TimedLine> poseLines;
+    if (hasPoses) poseLines = readTimedLines(groundtruthFile, 7);
+    else {
+        spdlog::info("{}: no groundtruth.txt: a sequence without camera poses", dir.string());
+        groundtruthFile.clear();
+    }
 
     std::vector<TumFrame> frames;
     size_t withoutColor = 0, withoutPose = 0;
     for (const TimedLine& d : depthLines) {
         const TimedLine* rgb = nearest(rgbLines, d.time);
-        const TimedLine* pose = nearest(poseLines, d.time);
+        const TimedLine* pose = hasPoses ? nearest(poseLines, d.time) : nullptr;
         withoutColor += rgb == nullptr;
-        withoutPose += pose == nullptr;
-        if (!rgb || !pose) continue;
+        withoutPose += hasPoses && pose == nullptr;
+        if (!rgb || (hasPoses && !pose)) continue;
         TumFrame f;
+        f.time = d.time;
         f.depth = dir / d.fields[0];
         f.color = dir / rgb->fields[0];
-        std::copy_n(pose->fields.begin(), 7, f.pose.fields.begin());
-        f.pose.lineNumber = pose->lineNumber;
+        if (pose) {
+            std::copy_n(pose->fields.begin(), 7, f.pose.fields.begin());
+            f.pose.lineNumber = pose->lineNumber;
+        }
         frames.push_back(std::move(f));
     }
     if (frames.size() != depthLines.size())
-        spdlog::warn("{}: dropped {} of {} depth frames with no colour image and pose within {} s ({} without colour, "
+        spdlog::warn("{}: dropped {} of {} depth frames with no colour image{} within {} s ({} without colour, "
                      "{} without pose)",
-                     dir.string(), depthLines.size() - frames.size(), depthLines.size(), kTumMaxTimeDifference,
-                     withoutColor, withoutPose);
+                     dir.string(), depthLines.size() - frames.size(), depthLines.size(), hasPoses ? " and pose" : "",
+                     kTumMaxTimeDifference, withoutColor, withoutPose);
 
     // The ROS default intrinsics the TUM benchmark documents for use without a calibration;
     // the per-sensor (freiburg1/2/3) calibrations differ from them by a few pixels.

@@ -107,10 +107,12 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
     RenderedView view;
     const int w = camera.width, h = camera.height;
     view.depth = cv::Mat::zeros(h, w, CV_32FC1);
-    view.normal = cv::Mat::zeros(h, w, CV_8UC3);
-    view.color = cv::Mat::zeros(h, w, CV_8UC3);
-    view.label = cv::Mat::zeros(h, w, CV_8UC3);
-    view.labelIds = cv::Mat::zeros(h, w, CV_32SC1);
+    if (!options.depthOnly) {
+        view.normal = cv::Mat::zeros(h, w, CV_8UC3);
+        view.color = cv::Mat::zeros(h, w, CV_8UC3);
+        view.label = cv::Mat::zeros(h, w, CV_8UC3);
+        view.labelIds = cv::Mat::zeros(h, w, CV_32SC1);
+    }
     const Eigen::Matrix3d rot = cameraToWorld.linear();
     const Eigen::Vector3d origin = cameraToWorld.translation();
 
@@ -133,6 +135,7 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
                 if (t < 0) continue;
                 const Eigen::Vector3d p = origin + t * dir;
                 view.depth.at<float>(v, u) = static_cast<float>(t / norm);
+                if (options.depthOnly) continue;
                 const auto sample = [&](double dx, double dy, double dz) {
                     return marcher.sdfSampler.wsSample(openvdb::Vec3d(p.x() + dx, p.y() + dy, p.z() + dz));
                 };

@@ -18,6 +18,7 @@ namespace vdbpaint {
 struct RayCastOptions {
     double minDepth = 0.1;  ///< metres along the optical axis
     double maxDepth = 10.0; ///< metres along the optical axis
+    bool depthOnly = false; ///< fill only the depth image (tracking): the other images stay empty
 };
 
 struct RenderedView {

@@ -1,0 +1,155 @@
+// fuse --track and trajectory-error on a sequence rendered from the built-in room (vdbpaint
+// sample) with its poses removed: the tracked trajectory against the rendered one, lost and
+// empty frames, --strict.
+#include "../CliRunner.h"
+
+#include "vdbpaint/track/Trajectory.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+using namespace vdbpaint;
+using namespace vdbpaint::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+// 120 frames round the orbit (3 degrees and 9 cm apart); the tests fuse the first 20.
+constexpr const char* kSample = "sample -o seq --frames 120 --size 160x120";
+constexpr const char* kFuse = "fuse seq --frames 0:20 --voxel 0.01";
+
+/// Renders the sample into @a dir/seq and writes its rendered poses of frames 0-19 to @a dir/gt.txt.
+void makeSequence(const fs::path& dir)
+{
+    ASSERT_EQ(runCli(dir, kSample, "sample").rc, 0);
+    const CliResult gt = runCli(dir, std::string(kFuse) + " -o gt.vdb --poses-out gt.txt", "gt");
+    ASSERT_EQ(gt.rc, 0) << gt.all();
+}
+
+void removePoses(const fs::path& seq)
+{
+    for (const auto& entry : fs::directory_iterator(seq))
+        if (entry.path().string().size() > 9 && entry.path().string().rfind(".pose.txt") == entry.path().string().size() - 9)
+            fs::remove(entry.path());
+}
+
+void writeDepth(const fs::path& file, const cv::Mat& millimetres) { ASSERT_TRUE(cv::imwrite(file.string(), millimetres)); }
+
+struct PoseDifference {
+    double metres = 0.0, degrees = 0.0;
+};
+
+/// The largest difference between @a tracked (which starts at the identity) and @a rendered
+/// moved to start there, over the frames both list.
+PoseDifference largestDifference(const Trajectory& tracked, const Trajectory& rendered)
+{
+    PoseDifference worst;
+    const Pose firstInverse = rendered.front().cameraToWorld.inverse();
+    for (const StampedPose& t : tracked) {
+        const auto r = std::find_if(rendered.begin(), rendered.end(), [&](const StampedPose& p) { return p.time == t.time; });
+        if (r == rendered.end()) continue;
+        const Pose expected = firstInverse * r->cameraToWorld;
+        const Pose error = expected.inverse() * t.cameraToWorld;
+        worst.metres = std::max(worst.metres, error.translation().norm());
+        worst.degrees = std::max(worst.degrees, Eigen::AngleAxisd(error.linear()).angle() * 180.0 / M_PI);
+    }
+    return worst;
+}
+
+} // namespace
+
+TEST(TrackCli, TrackedTrajectoryOfTheSampleMatchesTheRenderedOne)
+{
+    TempDir tmp;
+    makeSequence(tmp.path);
+    removePoses(tmp.path / "seq");
+    const CliResult r = runCli(tmp.path, std::string(kFuse) + " -o tracked.vdb --poses-out tracked.txt", "track");
+    ASSERT_EQ(r.rc, 0) << r.all();
+    EXPECT_NE(r.err.find("no camera poses: tracking the camera"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find("tracked 20 frames: 0 lost"), std::string::npos) << r.out;
+    const Trajectory tracked = readTumTrajectory(tmp.path / "tracked.txt");
+    const Trajectory rendered = readTumTrajectory(tmp.path / "gt.txt");
+    ASSERT_EQ(tracked.size(), 20u);
+    EXPECT_EQ(tracked.back().time, 19.0);
+    const PoseDifference d = largestDifference(tracked, rendered);
+    EXPECT_LT(d.metres, 0.01);
+    EXPECT_LT(d.degrees, 1.0);
+
+    const CliResult ate = runCli(tmp.path, "trajectory-error tracked.txt gt.txt --delta 5", "ate");
+    ASSERT_EQ(ate.rc, 0) << ate.all();
+    EXPECT_NE(ate.out.find("matched 20 of 20"), std::string::npos) << ate.out;
+    EXPECT_NE(ate.out.find("ATE: RMSE 0."), std::string::npos) << ate.out; // below 1 cm
+}
+
+TEST(TrackCli, TrackingIsDeterministicWhateverTheThreadCount)
+{
+    TempDir tmp;
+    ASSERT_EQ(runCli(tmp.path, kSample, "sample").rc, 0);
+    ASSERT_EQ(runCli(tmp.path, std::string(kFuse) + " --track -o a.vdb --poses-out a.txt", "a").rc, 0);
+    ASSERT_EQ(runCli(tmp.path, std::string(kFuse) + " --track --threads 1 -o b.vdb --poses-out b.txt", "b").rc, 0);
+    EXPECT_EQ(readText(tmp.path / "a.txt"), readText(tmp.path / "b.txt"));
+    // With poses, --track starts at the first frame's pose: the trajectory is in the sequence's world.
+    const Trajectory tracked = readTumTrajectory(tmp.path / "a.txt");
+    ASSERT_EQ(runCli(tmp.path, std::string(kFuse) + " -o gt.vdb --poses-out gt.txt", "gt").rc, 0);
+    const Trajectory rendered = readTumTrajectory(tmp.path / "gt.txt");
+    ASSERT_EQ(tracked.size(), rendered.size());
+    EXPECT_LT((tracked.back().cameraToWorld.translation() - rendered.back().cameraToWorld.translation()).norm(), 0.01);
+}
+
+TEST(TrackCli, EmptyAndUntrackableFramesAreCountedWarningsAndStrictErrors)
+{
+    TempDir tmp;
+    makeSequence(tmp.path);
+    const fs::path seq = tmp.path / "seq";
+    removePoses(seq);
+    // The sequence starts with an empty frame; frame 10 sees a wall that is not in the model.
+    writeDepth(seq / "frame-000000.depth.png", cv::Mat::zeros(120, 160, CV_16UC1));
+    writeDepth(seq / "frame-000010.depth.png", cv::Mat(120, 160, CV_16UC1, cv::Scalar(600)));
+    const CliResult r = runCli(tmp.path, std::string(kFuse) + " -o t.vdb --poses-out t.txt", "track");
+    ASSERT_EQ(r.rc, 0) << r.all();
+    EXPECT_NE(r.out.find("tracked 18 frames: 1 lost, 1 without valid depth"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find((seq / "frame-000000.depth.png").string() + ": no valid depth"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find((seq / "frame-000010.depth.png").string() + ": tracking lost"), std::string::npos) << r.err;
+    const Trajectory tracked = readTumTrajectory(tmp.path / "t.txt");
+    ASSERT_EQ(tracked.size(), 18u);
+    EXPECT_EQ(tracked.front().time, 1.0);
+    // Frame 1 started the model; after the lost frame tracking goes on from the last good pose.
+    Trajectory rendered = readTumTrajectory(tmp.path / "gt.txt");
+    rendered.erase(rendered.begin());
+    const PoseDifference d = largestDifference(tracked, rendered);
+    EXPECT_LT(d.metres, 0.01);
+    EXPECT_LT(d.degrees, 1.0);
+
+    const auto expectStrictFailureNaming = [&](const fs::path& file) {
+        const CliResult strict = runCli(tmp.path, std::string(kFuse) + " --strict -o s.vdb --poses-out s.txt", "strict");
+        EXPECT_NE(strict.rc, 0);
+        EXPECT_NE(strict.err.find(file.string()), std::string::npos) << strict.err;
+        EXPECT_NE(strict.err.find("--strict"), std::string::npos) << strict.err;
+        EXPECT_FALSE(fs::exists(tmp.path / "s.vdb"));
+        EXPECT_FALSE(fs::exists(tmp.path / "s.txt"));
+    };
+    expectStrictFailureNaming(seq / "frame-000000.depth.png");
+    fs::copy_file(seq / "frame-000001.depth.png", seq / "frame-000000.depth.png", fs::copy_options::overwrite_existing);
+    expectStrictFailureNaming(seq / "frame-000010.depth.png");
+}
+
+TEST(TrackCli, TrajectoryErrorRejectsBadFilesNamingThem)
+{
+    TempDir tmp;
+    writeText(tmp.path / "good.txt", "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n");
+    writeText(tmp.path / "bad.txt", "0 0 0 0 0 0 0 1\n1 1 0 zero 0 0 0 1\n");
+    const CliResult bad = runCli(tmp.path, "trajectory-error bad.txt good.txt");
+    EXPECT_EQ(bad.rc, 1);
+    EXPECT_NE(bad.err.find("bad.txt:2:"), std::string::npos) << bad.err;
+    writeText(tmp.path / "far.txt", "10 0 0 0 0 0 0 1\n11 1 0 0 0 0 0 1\n12 2 0 0 0 0 0 1\n");
+    const CliResult unmatched = runCli(tmp.path, "trajectory-error far.txt good.txt");
+    EXPECT_EQ(unmatched.rc, 1);
+    EXPECT_NE(unmatched.err.find("only 0 of 3"), std::string::npos) << unmatched.err;
+    const CliResult same = runCli(tmp.path, "trajectory-error good.txt good.txt");
+    ASSERT_EQ(same.rc, 0) << same.all();
+    EXPECT_NE(same.out.find("ATE: RMSE 0.00 cm"), std::string::npos) << same.out;
+}

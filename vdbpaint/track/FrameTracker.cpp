@@ -1,0 +1,123 @@
+#include "vdbpaint/track/FrameTracker.h"
+
+#include "vdbpaint/core/Error.h"
+#include "vdbpaint/render/RayCaster.h"
+#include "vdbpaint/track/internal/PointMaps.h"
+#include "vdbpaint/track/internal/PointToPlaneIcp.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace vdbpaint {
+
+namespace {
+
+constexpr int kMaxLevels = 4;
+
+double elapsedMs(std::chrono::steady_clock::time_point since)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+void checkParams(const TrackingParams& p)
+{
+    if (!(p.minDepth >= 0.0 && p.minDepth < p.maxDepth))
+        throw InputError(fmt::format("tracking: the depth range [{}, {}] m is empty", p.minDepth, p.maxDepth));
+    if (p.iterations.empty() || p.iterations.size() > size_t(kMaxLevels))
+        throw InputError(fmt::format("tracking: 1 to {} pyramid levels, got {}", kMaxLevels, p.iterations.size()));
+    for (int n : p.iterations)
+        if (n < 0) throw InputError(fmt::format("tracking: iterations per level must not be negative, got {}", n));
+    if (!(p.maxPointDistance > 0 && p.maxResidual > 0 && p.maxTranslation > 0 && p.maxRotationDegrees > 0 &&
+          p.maxNormalAngleDegrees > 0 && p.minInlierFraction >= 0 && p.minInlierFraction <= 1))
+        throw InputError("tracking: distances, angles and limits must be positive and the inlier fraction in [0, 1]");
+}
+
+internal::IcpSettings icpSettings(const TrackingParams& p)
+{
+    internal::IcpSettings s;
+    s.iterations = p.iterations;
+    s.maxDistance = float(p.maxPointDistance);
+    s.minNormalCos = float(std::cos(p.maxNormalAngleDegrees * M_PI / 180.0));
+    return s;
+}
+
+} // namespace
+
+FrameTracker::FrameTracker(const Scene& scene, const TrackingParams& params) : mScene(scene), mParams(params)
+{
+    checkParams(mParams);
+}
+
+void FrameTracker::start(const Pose& cameraToWorld)
+{
+    mPose = cameraToWorld;
+    mMotion = Pose::Identity();
+    mStarted = true;
+}
+
+TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intrinsics)
+{
+    if (!mStarted) throw InputError("FrameTracker::track: start() has not set the first pose");
+    if (depth.type() != CV_32FC1 || depth.empty())
+        throw InputError("FrameTracker::track: depth must be a CV_32FC1 image in metres");
+    Intrinsics camera = intrinsics;
+    camera.width = depth.cols;
+    camera.height = depth.rows;
+    const float minDepth = float(mParams.minDepth), maxDepth = float(mParams.maxDepth);
+    const int levels = int(mParams.iterations.size());
+
+    TrackingResult result;
+    auto t0 = std::chrono::steady_clock::now();
+    RayCastOptions view;
+    view.minDepth = mParams.minDepth;
+    view.maxDepth = mParams.maxDepth;
+    view.depthOnly = true;
+    const cv::Mat modelDepth = rayCast(mScene, camera, mPose, nullptr, view).depth;
+    result.rayCastMs = elapsedMs(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    const auto target = internal::pointPyramid(internal::clipDepth(modelDepth, minDepth, maxDepth), camera, levels);
+    const auto source = internal::pointPyramid(internal::clipDepth(depth, minDepth, maxDepth), camera, levels);
+    const Pose initial = mParams.predictMotion ? mMotion : Pose::Identity();
+    const internal::IcpSolution icp = internal::alignPointToPlane(source, target, initial, icpSettings(mParams));
+    result.alignMs = elapsedMs(t0);
+
+    result.cameraToWorld = mPose * icp.sourceToTarget;
+    result.inliers = icp.inliers;
+    result.inlierFraction = icp.sourcePoints ? double(icp.inliers) / double(icp.sourcePoints) : 0.0;
+    result.residual = icp.rmse;
+    result.translation = icp.sourceToTarget.translation().norm();
+    result.rotationDegrees = Eigen::AngleAxisd(icp.sourceToTarget.linear()).angle() * 180.0 / M_PI;
+    result.iterations = icp.iterations;
+    result = check(std::move(result), icp.sourcePoints, icp.wellPosed);
+
+    if (result.state == TrackingState::Tracked) {
+        mMotion = icp.sourceToTarget;
+        mPose = result.cameraToWorld;
+    } else {
+        mMotion = Pose::Identity();
+        result.cameraToWorld = mPose;
+    }
+    return result;
+}
+
+TrackingResult FrameTracker::check(TrackingResult r, size_t sourcePoints, bool wellPosed) const
+{
+    const TrackingParams& p = mParams;
+    if (sourcePoints == 0) r.reason = "no depth with a surface normal in the tracked depth range";
+    else if (r.inliers < p.minInliers || r.inlierFraction < p.minInlierFraction)
+        r.reason = fmt::format("{} of {} points match the model ({:.0f} %; at least {} and {:.0f} % needed)", r.inliers,
+                               sourcePoints, 100.0 * r.inlierFraction, p.minInliers, 100.0 * p.minInlierFraction);
+    else if (!wellPosed) r.reason = "the geometry in view does not constrain the pose (e.g. a single plane)";
+    else if (r.residual > p.maxResidual)
+        r.reason = fmt::format("residual {:.1f} mm exceeds {:.1f} mm", 1000.0 * r.residual, 1000.0 * p.maxResidual);
+    else if (r.translation > p.maxTranslation || r.rotationDegrees > p.maxRotationDegrees)
+        r.reason = fmt::format("jump of {:.3f} m and {:.1f} degrees exceeds {} m or {} degrees", r.translation,
+                               r.rotationDegrees, p.maxTranslation, p.maxRotationDegrees);
+    r.state = r.reason.empty() ? TrackingState::Tracked : TrackingState::Lost;
+    return r;
+}
+
+} // namespace vdbpaint

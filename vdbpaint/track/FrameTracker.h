@@ -1,0 +1,94 @@
+#pragma once
+/// @file FrameTracker.h
+/// @brief Frame-to-model camera tracking against the scene being fused (paper section 4, as in
+/// KinectFusion).
+///
+/// @code
+/// FrameTracker tracker(scene, TrackingParams{});
+/// tracker.start(firstFrame.cameraToWorld);            // the first frame defines the world
+/// integrator.integrate(firstFrame);
+/// for (...) {
+///     TrackingResult r = tracker.track(frame.depth, frame.intrinsics);
+///     if (r.state != TrackingState::Lost) { frame.cameraToWorld = r.cameraToWorld; integrator.integrate(frame); }
+/// }
+/// @endcode
+///
+/// Each frame: the model is ray-cast from the last good pose (render/RayCaster.h, depth only);
+/// both depth images become 3-level pyramids of points and normals; point-to-plane ICP
+/// (internal/PointToPlaneIcp.h) aligns the new frame to the model view coarse to fine, starting
+/// from the last good pose moved on by the last frame's motion. The result is checked: too few
+/// correspondences, a high residual, a jump larger than a camera moves between frames or a
+/// singular system mark the frame lost; the tracker then keeps the last good pose (and forgets
+/// the motion), so the next frame is tracked against the model from there. Deterministic: the
+/// same frames give the same poses whatever the thread count.
+
+#include "vdbpaint/core/Camera.h"
+#include "vdbpaint/scene/Scene.h"
+
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+namespace vdbpaint {
+
+struct TrackingParams {
+    double minDepth = 0.2;              ///< metres; nearer depth is not tracked
+    double maxDepth = 4.0;              ///< metres; farther depth is not tracked
+    std::vector<int> iterations = {4, 5, 10}; ///< ICP steps per pyramid level, finest first (1-4 levels)
+    double maxPointDistance = 0.1;      ///< metres between a point and its model correspondence
+    double maxNormalAngleDegrees = 30.0; ///< between a point's normal and its correspondence's
+    bool predictMotion = true;          ///< start ICP from the last pose moved by the last frame's motion
+    // Loss detection:
+    double minInlierFraction = 0.2;     ///< correspondences / frame points with a normal (full resolution)
+    size_t minInliers = 200;            ///< correspondences at full resolution
+    double maxResidual = 0.02;          ///< metres, RMS point-to-plane distance
+    double maxTranslation = 0.15;       ///< metres between consecutive tracked poses
+    double maxRotationDegrees = 15.0;   ///< between consecutive tracked poses
+};
+
+enum class TrackingState {
+    Tracked, ///< aligned to the model: integrate the frame at cameraToWorld
+    Lost,    ///< not aligned: cameraToWorld is the last good pose; do not integrate
+};
+
+struct TrackingResult {
+    TrackingState state = TrackingState::Lost;
+    Pose cameraToWorld = Pose::Identity();
+    std::string reason;            ///< why the frame was lost (empty when tracked)
+    size_t inliers = 0;            ///< correspondences at full resolution
+    double inlierFraction = 0.0;   ///< of the frame's points with a normal
+    double residual = 0.0;         ///< metres, RMS point-to-plane distance
+    double translation = 0.0;      ///< metres moved from the last good pose
+    double rotationDegrees = 0.0;  ///< turned from the last good pose
+    int iterations = 0;            ///< ICP steps over all levels
+    double rayCastMs = 0.0;        ///< the model view
+    double alignMs = 0.0;          ///< pyramids and ICP
+};
+
+class FrameTracker {
+public:
+    /// @throw InputError for inconsistent @a params (depth range, no levels, non-positive limits).
+    FrameTracker(const Scene& scene, const TrackingParams& params);
+
+    /// Sets the pose of the frame that starts the model; tracking starts from it.
+    void start(const Pose& cameraToWorld);
+    bool started() const { return mStarted; }
+    /// The last good pose.
+    const Pose& pose() const { return mPose; }
+
+    /// Tracks a depth image (CV_32FC1 metres, 0 = invalid) against the model. Requires start().
+    /// @throw InputError when called before start() or with a depth image of another type.
+    TrackingResult track(const cv::Mat& depth, const Intrinsics& intrinsics);
+
+private:
+    TrackingResult check(TrackingResult result, size_t sourcePoints, bool wellPosed) const;
+
+    const Scene& mScene;
+    TrackingParams mParams;
+    Pose mPose = Pose::Identity();
+    Pose mMotion = Pose::Identity(); ///< last frame's camera motion, in the last camera's frame
+    bool mStarted = false;
+};
+
+} // namespace vdbpaint
