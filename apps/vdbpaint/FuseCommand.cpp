@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <vector>
 
 namespace vdbpaint::cli {
 
@@ -37,6 +38,8 @@ struct FuseArgs {
     bool carve = false;
     bool labels = false;
     bool track = false;
+    int trackWidth = TrackingParams{}.maxTrackedWidth;
+    std::vector<int> trackIterations = TrackingParams{}.iterations;
     std::string posesOut;
 };
 
@@ -81,6 +84,8 @@ TrackingParams trackingParams(const FuseArgs& args)
     TrackingParams params;
     params.minDepth = args.minDepth;
     params.maxDepth = args.maxDepth;
+    params.maxTrackedWidth = args.trackWidth;
+    params.iterations = args.trackIterations;
     return params;
 }
 
@@ -233,6 +238,15 @@ void addFuseCommand(CLI::App& app)
                   "Track the camera against the model being fused (frame-to-model ICP) instead of using the "
                   "sequence's poses; automatic for a sequence without poses. The first frame starts the model at its "
                   "pose (the identity without poses); lost frames are skipped and counted");
+    cmd->add_option("--track-width", args->trackWidth,
+                    "Track frames wider than this at half resolution, halved until they are not (0: full "
+                    "resolution, slower)")
+        ->check(CLI::Range(0, 100000))
+        ->capture_default_str();
+    cmd->add_option("--track-iterations", args->trackIterations,
+                    "ICP steps per pyramid level, finest first (1 to 4 levels), e.g. 4,5,10")
+        ->delimiter(',')
+        ->capture_default_str();
     cmd->add_option("--poses-out", args->posesOut,
                     "Write the camera-to-world pose of each fused frame (tracked, or the sequence's own) in TUM "
                     "format: 't tx ty tz qx qy qz qw', t the timestamp (TUM) or the frame index");

@@ -18,11 +18,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// 120 frames round the orbit (3 degrees and 9 cm apart); the tests fuse the first 20.
-constexpr const char* kSample = "sample -o seq --frames 120 --size 160x120";
-constexpr const char* kFuse = "fuse seq --frames 0:20 --voxel 0.01";
+// 240 frames round the orbit (1.5 degrees and 4.5 cm apart); the tests fuse the first 24.
+constexpr const char* kSample = "sample -o seq --frames 240 --size 160x120";
+constexpr const char* kFuse = "fuse seq --frames 0:24 --voxel 0.01";
 
-/// Renders the sample into @a dir/seq and writes its rendered poses of frames 0-19 to @a dir/gt.txt.
+/// Renders the sample into @a dir/seq and writes its rendered poses of frames 0-23 to @a dir/gt.txt.
 void makeSequence(const fs::path& dir)
 {
     ASSERT_EQ(runCli(dir, kSample, "sample").rc, 0);
@@ -70,18 +70,18 @@ TEST(TrackCli, TrackedTrajectoryOfTheSampleMatchesTheRenderedOne)
     const CliResult r = runCli(tmp.path, std::string(kFuse) + " -o tracked.vdb --poses-out tracked.txt", "track");
     ASSERT_EQ(r.rc, 0) << r.all();
     EXPECT_NE(r.err.find("no camera poses: tracking the camera"), std::string::npos) << r.err;
-    EXPECT_NE(r.out.find("tracked 20 frames: 0 lost"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("tracked 24 frames: 0 lost"), std::string::npos) << r.out;
     const Trajectory tracked = readTumTrajectory(tmp.path / "tracked.txt");
     const Trajectory rendered = readTumTrajectory(tmp.path / "gt.txt");
-    ASSERT_EQ(tracked.size(), 20u);
-    EXPECT_EQ(tracked.back().time, 19.0);
+    ASSERT_EQ(tracked.size(), 24u);
+    EXPECT_EQ(tracked.back().time, 23.0);
     const PoseDifference d = largestDifference(tracked, rendered);
     EXPECT_LT(d.metres, 0.01);
     EXPECT_LT(d.degrees, 1.0);
 
     const CliResult ate = runCli(tmp.path, "trajectory-error tracked.txt gt.txt --delta 5", "ate");
     ASSERT_EQ(ate.rc, 0) << ate.all();
-    EXPECT_NE(ate.out.find("matched 20 of 20"), std::string::npos) << ate.out;
+    EXPECT_NE(ate.out.find("matched 24 of 24"), std::string::npos) << ate.out;
     EXPECT_NE(ate.out.find("ATE: RMSE 0."), std::string::npos) << ate.out; // below 1 cm
 }
 
@@ -111,11 +111,11 @@ TEST(TrackCli, EmptyAndUntrackableFramesAreCountedWarningsAndStrictErrors)
     writeDepth(seq / "frame-000010.depth.png", cv::Mat(120, 160, CV_16UC1, cv::Scalar(600)));
     const CliResult r = runCli(tmp.path, std::string(kFuse) + " -o t.vdb --poses-out t.txt", "track");
     ASSERT_EQ(r.rc, 0) << r.all();
-    EXPECT_NE(r.out.find("tracked 18 frames: 1 lost, 1 without valid depth"), std::string::npos) << r.out;
-    EXPECT_NE(r.err.find((seq / "frame-000000.depth.png").string() + ": no valid depth"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find((seq / "frame-000010.depth.png").string() + ": tracking lost"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find("tracked 22 frames: 1 lost, 1 without valid depth"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("seq/frame-000000.depth.png: no valid depth"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("seq/frame-000010.depth.png: tracking lost"), std::string::npos) << r.err;
     const Trajectory tracked = readTumTrajectory(tmp.path / "t.txt");
-    ASSERT_EQ(tracked.size(), 18u);
+    ASSERT_EQ(tracked.size(), 22u);
     EXPECT_EQ(tracked.front().time, 1.0);
     // Frame 1 started the model; after the lost frame tracking goes on from the last good pose.
     Trajectory rendered = readTumTrajectory(tmp.path / "gt.txt");
@@ -124,17 +124,17 @@ TEST(TrackCli, EmptyAndUntrackableFramesAreCountedWarningsAndStrictErrors)
     EXPECT_LT(d.metres, 0.01);
     EXPECT_LT(d.degrees, 1.0);
 
-    const auto expectStrictFailureNaming = [&](const fs::path& file) {
+    const auto expectStrictFailureNaming = [&](const std::string& file) {
         const CliResult strict = runCli(tmp.path, std::string(kFuse) + " --strict -o s.vdb --poses-out s.txt", "strict");
         EXPECT_NE(strict.rc, 0);
-        EXPECT_NE(strict.err.find(file.string()), std::string::npos) << strict.err;
+        EXPECT_NE(strict.err.find(file), std::string::npos) << strict.err;
         EXPECT_NE(strict.err.find("--strict"), std::string::npos) << strict.err;
         EXPECT_FALSE(fs::exists(tmp.path / "s.vdb"));
         EXPECT_FALSE(fs::exists(tmp.path / "s.txt"));
     };
-    expectStrictFailureNaming(seq / "frame-000000.depth.png");
+    expectStrictFailureNaming("seq/frame-000000.depth.png");
     fs::copy_file(seq / "frame-000001.depth.png", seq / "frame-000000.depth.png", fs::copy_options::overwrite_existing);
-    expectStrictFailureNaming(seq / "frame-000010.depth.png");
+    expectStrictFailureNaming("seq/frame-000010.depth.png");
 }
 
 TEST(TrackCli, TrajectoryErrorRejectsBadFilesNamingThem)

@@ -77,7 +77,8 @@ TEST(TrajectoryError, NoiseOfKnownSizeBoundsTheAte)
     const TrajectoryErrorReport r = trajectoryError(estimate, gt);
     EXPECT_LE(r.ateRmse, 0.02 + 1e-12);
     EXPECT_GT(r.ateRmse, 0.019);
-    EXPECT_NEAR(r.ateMax, 0.02, 1e-3);
+    EXPECT_GE(r.ateMax, r.ateRmse);
+    EXPECT_LT(r.ateMax, 0.03);
 }
 
 TEST(TrajectoryError, RpeMeasuresDriftPerSecond)

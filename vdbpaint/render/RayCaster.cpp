@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 
 namespace vdbpaint {
 
@@ -106,6 +107,8 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
 {
     RenderedView view;
     const int w = camera.width, h = camera.height;
+    if (options.startDepth && (options.startDepth->size() != cv::Size(w, h) || options.startDepth->type() != CV_32FC1))
+        throw std::invalid_argument("rayCast: startDepth must be a CV_32FC1 image of the view's size");
     view.depth = cv::Mat::zeros(h, w, CV_32FC1);
     if (!options.depthOnly) {
         view.normal = cv::Mat::zeros(h, w, CV_8UC3);
@@ -131,7 +134,11 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
                 const double norm = rayCam.norm();
                 const Eigen::Vector3d dir = rot * (rayCam / norm);
                 // t is metres along the ray; depth along the optical axis is t / norm.
-                const double t = marcher.march(origin, dir, options.minDepth * norm, options.maxDepth * norm);
+                double t = -1.0;
+                const float start = options.startDepth ? options.startDepth->at<float>(v, u) : 0.0f;
+                if (start > options.minDepth && start < options.maxDepth)
+                    t = marcher.march(origin, dir, start * norm, options.maxDepth * norm);
+                if (t < 0) t = marcher.march(origin, dir, options.minDepth * norm, options.maxDepth * norm);
                 if (t < 0) continue;
                 const Eigen::Vector3d p = origin + t * dir;
                 view.depth.at<float>(v, u) = static_cast<float>(t / norm);

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -15,6 +16,10 @@ namespace vdbpaint {
 namespace {
 
 constexpr int kMaxLevels = 4;
+constexpr int kMinTrackedWidth = 40;
+/// The model's rays start this far (a fraction of the measured depth, plus metres) in front of it.
+constexpr float kRayStartMarginFraction = 0.1f;
+constexpr float kRayStartMarginMetres = 0.15f;
 
 double elapsedMs(std::chrono::steady_clock::time_point since)
 {
@@ -25,6 +30,9 @@ void checkParams(const TrackingParams& p)
 {
     if (!(p.minDepth >= 0.0 && p.minDepth < p.maxDepth))
         throw InputError(fmt::format("tracking: the depth range [{}, {}] m is empty", p.minDepth, p.maxDepth));
+    if (p.maxTrackedWidth != 0 && p.maxTrackedWidth < kMinTrackedWidth)
+        throw InputError(fmt::format("tracking: the tracked width must be 0 (full resolution) or at least {} pixels, got {}",
+                                     kMinTrackedWidth, p.maxTrackedWidth));
     if (p.iterations.empty() || p.iterations.size() > size_t(kMaxLevels))
         throw InputError(fmt::format("tracking: 1 to {} pyramid levels, got {}", kMaxLevels, p.iterations.size()));
     for (int n : p.iterations)
@@ -41,6 +49,20 @@ internal::IcpSettings icpSettings(const TrackingParams& p)
     s.maxDistance = float(p.maxPointDistance);
     s.minNormalCos = float(std::cos(p.maxNormalAngleDegrees * M_PI / 180.0));
     return s;
+}
+
+/// Where the model's rays start: the measured depth less a margin for the camera's motion since
+/// the model's pose (0 where the frame has no depth: from the near limit).
+cv::Mat rayStartDepth(const cv::Mat& frameDepth)
+{
+    cv::Mat start(frameDepth.size(), CV_32FC1);
+    for (int v = 0; v < frameDepth.rows; ++v) {
+        const float* d = frameDepth.ptr<float>(v);
+        float* s = start.ptr<float>(v);
+        for (int u = 0; u < frameDepth.cols; ++u)
+            s[u] = d[u] > 0.0f ? std::max(0.0f, d[u] * (1.0f - kRayStartMarginFraction) - kRayStartMarginMetres) : 0.0f;
+    }
+    return start;
 }
 
 } // namespace
@@ -62,10 +84,15 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     if (!mStarted) throw InputError("FrameTracker::track: start() has not set the first pose");
     if (depth.type() != CV_32FC1 || depth.empty())
         throw InputError("FrameTracker::track: depth must be a CV_32FC1 image in metres");
+    // The tracked resolution: the frame's camera and clipped depth, halved to maxTrackedWidth.
     Intrinsics camera = intrinsics;
     camera.width = depth.cols;
     camera.height = depth.rows;
-    const float minDepth = float(mParams.minDepth), maxDepth = float(mParams.maxDepth);
+    cv::Mat frameDepth = internal::clipDepth(depth, float(mParams.minDepth), float(mParams.maxDepth));
+    while (mParams.maxTrackedWidth > 0 && camera.width > mParams.maxTrackedWidth) {
+        frameDepth = internal::halveDepth(frameDepth, internal::kHalvingMaxDifference);
+        camera = internal::halveIntrinsics(camera);
+    }
     const int levels = int(mParams.iterations.size());
 
     TrackingResult result;
@@ -74,12 +101,14 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     view.minDepth = mParams.minDepth;
     view.maxDepth = mParams.maxDepth;
     view.depthOnly = true;
+    const cv::Mat start = rayStartDepth(frameDepth);
+    view.startDepth = &start;
     const cv::Mat modelDepth = rayCast(mScene, camera, mPose, nullptr, view).depth;
     result.rayCastMs = elapsedMs(t0);
 
     t0 = std::chrono::steady_clock::now();
-    const auto target = internal::pointPyramid(internal::clipDepth(modelDepth, minDepth, maxDepth), camera, levels);
-    const auto source = internal::pointPyramid(internal::clipDepth(depth, minDepth, maxDepth), camera, levels);
+    const auto target = internal::pointPyramid(modelDepth, camera, levels);
+    const auto source = internal::pointPyramid(frameDepth, camera, levels);
     const Pose initial = mParams.predictMotion ? mMotion : Pose::Identity();
     const internal::IcpSolution icp = internal::alignPointToPlane(source, target, initial, icpSettings(mParams));
     result.alignMs = elapsedMs(t0);

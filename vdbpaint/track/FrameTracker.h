@@ -13,7 +13,8 @@
 /// }
 /// @endcode
 ///
-/// Each frame: the model is ray-cast from the last good pose (render/RayCaster.h, depth only);
+/// Each frame: the model is ray-cast from the last good pose (render/RayCaster.h, depth only, at
+/// the tracked resolution, each ray starting a margin in front of the measured depth of its pixel);
 /// both depth images become 3-level pyramids of points and normals; point-to-plane ICP
 /// (internal/PointToPlaneIcp.h) aligns the new frame to the model view coarse to fine, starting
 /// from the last good pose moved on by the last frame's motion. The result is checked: too few
@@ -35,6 +36,10 @@ namespace vdbpaint {
 struct TrackingParams {
     double minDepth = 0.2;              ///< metres; nearer depth is not tracked
     double maxDepth = 4.0;              ///< metres; farther depth is not tracked
+    /// Frames wider than this (pixels) are tracked at half their resolution, halved again until
+    /// they are not (640x480 at 320x240): each halving quarters the rays of the model's ray cast,
+    /// which dominates the cost. 0: full resolution.
+    int maxTrackedWidth = 320;
     std::vector<int> iterations = {4, 5, 10}; ///< ICP steps per pyramid level, finest first (1-4 levels)
     double maxPointDistance = 0.1;      ///< metres between a point and its model correspondence
     double maxNormalAngleDegrees = 30.0; ///< between a point's normal and its correspondence's

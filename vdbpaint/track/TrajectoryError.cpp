@@ -13,6 +13,9 @@ namespace vdbpaint {
 
 namespace {
 
+/// An RPE pair may be this fraction of delta (or maxTimeDifference, if more) off delta in time.
+constexpr double kRpeDeltaTolerance = 0.1;
+
 struct MatchedPose {
     double time;
     Pose estimate, groundTruth;
@@ -65,18 +68,20 @@ void absoluteError(const std::vector<MatchedPose>& matched, TrajectoryErrorRepor
     report.ateMedian = errors[errors.size() / 2];
 }
 
-void relativeError(const std::vector<MatchedPose>& matched, double delta, TrajectoryErrorReport& report)
+void relativeError(const std::vector<MatchedPose>& matched, double delta, double maxTimeDifference,
+                   TrajectoryErrorReport& report)
 {
+    const double tolerance = std::max(maxTimeDifference, kRpeDeltaTolerance * delta);
     double translationSquares = 0.0, rotationSquares = 0.0;
     for (size_t i = 0; i < matched.size(); ++i) {
-        // The pose nearest to delta later, if it lies within half a delta of that time.
+        // The pose nearest to delta later, if it lies within the pairing tolerance of that time.
         const double wanted = matched[i].time + delta;
         size_t best = i;
         for (size_t j = i + 1; j < matched.size(); ++j) {
             if (std::abs(matched[j].time - wanted) < std::abs(matched[best].time - wanted)) best = j;
             if (matched[j].time > wanted) break;
         }
-        if (best == i || std::abs(matched[best].time - wanted) > 0.5 * delta) continue;
+        if (best == i || std::abs(matched[best].time - wanted) > tolerance) continue;
         const Pose gtMotion = matched[i].groundTruth.inverse() * matched[best].groundTruth;
         const Pose estMotion = matched[i].estimate.inverse() * matched[best].estimate;
         const Pose error = gtMotion.inverse() * estMotion;
@@ -117,7 +122,7 @@ TrajectoryErrorReport trajectoryError(const Trajectory& estimate, const Trajecto
     TrajectoryErrorReport report;
     report.matched = matched.size();
     absoluteError(matched, report);
-    relativeError(matched, options.delta, report);
+    relativeError(matched, options.delta, options.maxTimeDifference, report);
     return report;
 }
 

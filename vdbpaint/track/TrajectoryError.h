@@ -7,7 +7,8 @@
 /// within maxTimeDifference. ATE: the RMSE of the camera positions after the rigid motion that
 /// best aligns the estimated positions to the ground truth (Horn / Umeyama, no scale). RPE: over
 /// every pair of matched poses @a delta apart in time, the error of the estimated relative motion,
-/// E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j); with delta = 1 s its RMSE is the drift per second.
+/// E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j) (a pair's time difference may be off delta by a tenth of it, or
+/// by maxTimeDifference if more); with delta = 1 s its RMSE is the drift per second.
 
 #include "vdbpaint/track/Trajectory.h"
 

@@ -11,8 +11,6 @@ namespace vdbpaint::internal {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-/// Depth difference within a 2x2 block still averaged when halving, metres.
-constexpr float kHalvingMaxDifference = 0.05f;
 /// Largest depth step between the neighbours of a normal, as a fraction of its depth, at full resolution.
 constexpr float kNormalMaxJumpFraction = 0.05f;
 

@@ -18,6 +18,9 @@ struct PointLevel {
     cv::Mat normals;       ///< CV_32FC3 unit normals facing the camera; x = NaN where none
 };
 
+/// Depth difference within a 2x2 block still averaged when halving, metres.
+constexpr float kHalvingMaxDifference = 0.05f;
+
 /// Depth in [@a minDepth, @a maxDepth] (metres), 0 elsewhere.
 cv::Mat clipDepth(const cv::Mat& depth, float minDepth, float maxDepth);
 
