@@ -13,7 +13,7 @@ JOBS="${VDBPAINT_JOBS:-$(nproc)}"
 CLI_PACKAGES=(
   build-essential cmake pkg-config
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev
-  libeigen3-dev libopencv-dev libopenexr-dev libnanoflann-dev
+  libeigen3-dev libopencv-dev libopencv-contrib-dev libopenexr-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
 )
 VIEWER_PACKAGES=(libvtk9-dev libgl1-mesa-dri xvfb xauth)

@@ -40,6 +40,7 @@ struct FuseArgs {
     bool track = false;
     int trackWidth = TrackingParams{}.maxTrackedWidth;
     std::vector<int> trackIterations = TrackingParams{}.iterations;
+    std::string tracker = "vdbpaint";
     std::string posesOut;
 };
 
@@ -86,6 +87,7 @@ TrackingParams trackingParams(const FuseArgs& args)
     params.maxDepth = args.maxDepth;
     params.maxTrackedWidth = args.trackWidth;
     params.iterations = args.trackIterations;
+    params.method = args.tracker == "opencv" ? TrackingMethod::OpenCv : TrackingMethod::PointToPlane;
     return params;
 }
 
@@ -246,6 +248,11 @@ void addFuseCommand(CLI::App& app)
     cmd->add_option("--track-iterations", args->trackIterations,
                     "ICP steps per pyramid level, finest first (1 to 4 levels), e.g. 4,5,10")
         ->delimiter(',')
+        ->capture_default_str();
+    cmd->add_option("--tracker", args->tracker,
+                    "Alignment: vdbpaint (our point-to-plane ICP) or opencv (OpenCV contrib's cv::rgbd::ICPOdometry "
+                    "on the same depth images, for comparison)")
+        ->check(CLI::IsMember({"vdbpaint", "opencv"}))
         ->capture_default_str();
     cmd->add_option("--poses-out", args->posesOut,
                     "Write the camera-to-world pose of each fused frame (tracked, or the sequence's own) in TUM "

@@ -4,6 +4,7 @@
 #include "../CliRunner.h"
 
 #include "vdbpaint/track/Trajectory.h"
+#include "vdbpaint/track/TrajectoryError.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -43,19 +44,30 @@ struct PoseDifference {
     double metres = 0.0, degrees = 0.0;
 };
 
-/// The largest difference between @a tracked (which starts at the identity) and @a rendered
-/// moved to start there, over the frames both list.
+/// The largest difference between @a tracked and @a rendered over the frames both list: of the
+/// positions after the rigid motion that best aligns the tracked ones to the rendered ones (as
+/// the absolute trajectory error does: a tracked trajectory starts in a world of its own), and of
+/// the rotations from the first common frame (a short arc of positions fixes the alignment's
+/// rotation poorly).
 PoseDifference largestDifference(const Trajectory& tracked, const Trajectory& rendered)
 {
-    PoseDifference worst;
-    const Pose firstInverse = rendered.front().cameraToWorld.inverse();
+    std::vector<std::pair<Pose, Pose>> pairs;
+    std::vector<Eigen::Vector3d> from, to;
     for (const StampedPose& t : tracked) {
         const auto r = std::find_if(rendered.begin(), rendered.end(), [&](const StampedPose& p) { return p.time == t.time; });
         if (r == rendered.end()) continue;
-        const Pose expected = firstInverse * r->cameraToWorld;
-        const Pose error = expected.inverse() * t.cameraToWorld;
-        worst.metres = std::max(worst.metres, error.translation().norm());
-        worst.degrees = std::max(worst.degrees, Eigen::AngleAxisd(error.linear()).angle() * 180.0 / M_PI);
+        pairs.emplace_back(t.cameraToWorld, r->cameraToWorld);
+        from.push_back(t.cameraToWorld.translation());
+        to.push_back(r->cameraToWorld.translation());
+    }
+    const Pose alignment = bestRigidAlignment(from, to);
+    PoseDifference worst;
+    for (size_t i = 0; i < pairs.size(); ++i) {
+        worst.metres = std::max(worst.metres, (alignment * from[i] - to[i]).norm());
+        const Eigen::Matrix3d trackedTurn = pairs[0].first.linear().transpose() * pairs[i].first.linear();
+        const Eigen::Matrix3d renderedTurn = pairs[0].second.linear().transpose() * pairs[i].second.linear();
+        const double degrees = Eigen::AngleAxisd(renderedTurn.transpose() * trackedTurn).angle() * 180.0 / M_PI;
+        worst.degrees = std::max(worst.degrees, degrees);
     }
     return worst;
 }
@@ -97,7 +109,8 @@ TEST(TrackCli, TrackingIsDeterministicWhateverTheThreadCount)
     ASSERT_EQ(runCli(tmp.path, std::string(kFuse) + " -o gt.vdb --poses-out gt.txt", "gt").rc, 0);
     const Trajectory rendered = readTumTrajectory(tmp.path / "gt.txt");
     ASSERT_EQ(tracked.size(), rendered.size());
-    EXPECT_LT((tracked.back().cameraToWorld.translation() - rendered.back().cameraToWorld.translation()).norm(), 0.01);
+    EXPECT_TRUE(tracked.front().cameraToWorld.isApprox(rendered.front().cameraToWorld, 1e-6));
+    EXPECT_LT(largestDifference(tracked, rendered).metres, 0.01);
 }
 
 TEST(TrackCli, EmptyAndUntrackableFramesAreCountedWarningsAndStrictErrors)

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/render/RayCaster.h"
+#include "vdbpaint/track/internal/OpenCvIcp.h"
 #include "vdbpaint/track/internal/PointMaps.h"
 #include "vdbpaint/track/internal/PointToPlaneIcp.h"
 
@@ -48,6 +49,17 @@ internal::IcpSettings icpSettings(const TrackingParams& p)
     s.iterations = p.iterations;
     s.maxDistance = float(p.maxPointDistance);
     s.minNormalCos = float(std::cos(p.maxNormalAngleDegrees * M_PI / 180.0));
+    return s;
+}
+
+internal::OpenCvIcpSettings openCvSettings(const TrackingParams& p)
+{
+    internal::OpenCvIcpSettings s;
+    s.icp = icpSettings(p);
+    s.minDepth = float(p.minDepth);
+    s.maxDepth = float(p.maxDepth);
+    s.maxTranslation = p.maxTranslation;
+    s.maxRotationDegrees = p.maxRotationDegrees;
     return s;
 }
 
@@ -110,7 +122,10 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     const auto target = internal::pointPyramid(modelDepth, camera, levels);
     const auto source = internal::pointPyramid(frameDepth, camera, levels);
     const Pose initial = mParams.predictMotion ? mMotion : Pose::Identity();
-    const internal::IcpSolution icp = internal::alignPointToPlane(source, target, initial, icpSettings(mParams));
+    const internal::IcpSolution icp =
+        mParams.method == TrackingMethod::OpenCv
+            ? internal::alignWithOpenCv(frameDepth, modelDepth, camera, source, target, initial, openCvSettings(mParams))
+            : internal::alignPointToPlane(source, target, initial, icpSettings(mParams));
     result.alignMs = elapsedMs(t0);
 
     result.cameraToWorld = mPose * icp.sourceToTarget;

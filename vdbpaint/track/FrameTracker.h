@@ -33,7 +33,14 @@
 
 namespace vdbpaint {
 
+/// How a frame is aligned to the model view.
+enum class TrackingMethod {
+    PointToPlane, ///< our ICP (internal/PointToPlaneIcp.h)
+    OpenCv,       ///< OpenCV contrib's cv::rgbd::ICPOdometry on the same two depth images, for comparison
+};
+
 struct TrackingParams {
+    TrackingMethod method = TrackingMethod::PointToPlane;
     double minDepth = 0.2;              ///< metres; nearer depth is not tracked
     double maxDepth = 4.0;              ///< metres; farther depth is not tracked
     /// Frames wider than this (pixels) are tracked at half their resolution, halved again until

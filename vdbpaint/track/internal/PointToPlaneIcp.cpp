@@ -141,4 +141,16 @@ IcpSolution alignPointToPlane(const std::vector<PointLevel>& source, const std::
     return solution;
 }
 
+IcpSolution evaluateAlignment(const std::vector<PointLevel>& source, const std::vector<PointLevel>& target,
+                              const Eigen::Isometry3d& pose, const IcpSettings& settings)
+{
+    IcpSolution solution;
+    solution.sourceToTarget = pose;
+    const LinearSystem system = buildSystem(source[0], target[0], pose, settings);
+    solution.inliers = system.count;
+    solution.rmse = system.count ? std::sqrt(system.squaredResiduals / double(system.count)) : 0.0;
+    solution.sourcePoints = countNormals(source[0]);
+    return solution;
+}
+
 } // namespace vdbpaint::internal

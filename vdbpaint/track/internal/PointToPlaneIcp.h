@@ -40,4 +40,8 @@ struct IcpSolution {
 IcpSolution alignPointToPlane(const std::vector<PointLevel>& source, const std::vector<PointLevel>& target,
                               const Eigen::Isometry3d& initial, const IcpSettings& settings);
 
+/// The correspondences (inliers, residual, source points) of @a pose at full resolution, without a step.
+IcpSolution evaluateAlignment(const std::vector<PointLevel>& source, const std::vector<PointLevel>& target,
+                              const Eigen::Isometry3d& pose, const IcpSettings& settings);
+
 } // namespace vdbpaint::internal
