@@ -54,8 +54,11 @@ find_package(TBB CONFIG REQUIRED)
 option(VDBPAINT_BUILD_VIEWER "Build vdbpaint-viewer (VTK)" ON)
 if(VDBPAINT_BUILD_VIEWER)
   find_package(MPI COMPONENTS C)
+  # The optional components are those OpenCV's viz module (under opencv_rgbd, the tracking
+  # comparison) names as link dependencies: they must be targets, with theirs (JsonCpp) found.
   find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel RenderingCore RenderingOpenGL2 RenderingFreeType
-               RenderingUI InteractionStyle IOImage)
+               RenderingUI InteractionStyle IOImage
+               OPTIONAL_COMPONENTS FiltersExtraction FiltersSources FiltersTexture IOExport IOGeometry IOPLY RenderingLOD)
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs ml rgbd)
