@@ -39,7 +39,7 @@ void checkParams(const TrackingParams& p)
     for (int n : p.iterations)
         if (n < 0) throw InputError(fmt::format("tracking: iterations per level must not be negative, got {}", n));
     if (!(p.maxPointDistance > 0 && p.maxResidual > 0 && p.maxTranslation > 0 && p.maxRotationDegrees > 0 &&
-          p.maxNormalAngleDegrees > 0 && p.minInlierFraction >= 0 && p.minInlierFraction <= 1))
+          p.maxNormalAngleDegrees > 0 && p.huberDelta > 0 && p.minInlierFraction >= 0 && p.minInlierFraction <= 1))
         throw InputError("tracking: distances, angles and limits must be positive and the inlier fraction in [0, 1]");
 }
 
@@ -49,6 +49,7 @@ internal::IcpSettings icpSettings(const TrackingParams& p)
     s.iterations = p.iterations;
     s.maxDistance = float(p.maxPointDistance);
     s.minNormalCos = float(std::cos(p.maxNormalAngleDegrees * M_PI / 180.0));
+    s.huberDelta = float(p.huberDelta);
     return s;
 }
 

@@ -49,7 +49,8 @@ struct TrackingParams {
     int maxTrackedWidth = 320;
     std::vector<int> iterations = {4, 5, 10}; ///< ICP steps per pyramid level, finest first (1-4 levels)
     double maxPointDistance = 0.1;      ///< metres between a point and its model correspondence
-    double maxNormalAngleDegrees = 30.0; ///< between a point's normal and its correspondence's
+    double maxNormalAngleDegrees = 20.0; ///< between a point's normal and its correspondence's
+    double huberDelta = 0.0025;         ///< metres: larger point-to-plane distances are weighted down (Huber)
     bool predictMotion = true;          ///< start ICP from the last pose moved by the last frame's motion
     // Loss detection:
     double minInlierFraction = 0.2;     ///< correspondences / frame points with a normal (full resolution)

@@ -22,8 +22,8 @@ namespace vdbpaint::internal {
 struct IcpSettings {
     std::vector<int> iterations = {4, 5, 10}; ///< per level, finest first; its size is the level count
     float maxDistance = 0.1f;                 ///< metres between a point and its correspondence
-    float minNormalCos = 0.866f;              ///< cosine of the largest angle between their normals
-    float huberDelta = 0.01f;                 ///< metres: larger residuals are weighted down
+    float minNormalCos = 0.94f;               ///< cosine of the largest angle between their normals
+    float huberDelta = 0.0025f;               ///< metres: larger residuals are weighted down
     double minEigenvalueRatio = 1e-6;         ///< smallest / largest eigenvalue of the normal matrix
 };
 
