@@ -167,6 +167,10 @@ void runFuse(const FuseArgs& args)
     spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
     const bool track = args.track || !sequence->hasPoses();
     if (!args.track && track) spdlog::info("{}: the sequence has no camera poses: tracking the camera (--track)", args.seq.dir);
+    if (track && !args.into.empty())
+        throw InputError(fmt::format("{}: --into continues a scene at the sequence's own poses; tracking would start at the "
+                                     "identity pose, not where {} was fused from: fuse the whole sequence in one run",
+                                     args.seq.dir, args.into));
 
     Scene scene = startingScene(args);
     TsdfIntegrator integrator(scene, fusionParams(args));

@@ -95,6 +95,7 @@ TEST_F(CliHostile, InvalidOptionsAreRefusedNamingTheOption)
     expectRefused("fuse seq -o out.vdb --max-memory 2X", "--max-memory");
     expectRefused("fuse seq -o out.vdb --into s.vdb --voxel 0.02", "--voxel");
     expectRefused("fuse seq -o out.vdb --into missing.vdb", "--into");
+    expectRefused("fuse seq -o out.vdb --into s.vdb --track", "--into continues a scene at the sequence's own poses");
     expectRefused("import mesh.ply -o out.vdb --into s.vdb --voxel 0.02", "--voxel");
     expectRefused("bogus s.vdb", "'bogus' is not a vdbpaint command");
 }
