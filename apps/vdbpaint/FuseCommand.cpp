@@ -169,7 +169,8 @@ void runFuse(const FuseArgs& args)
     if (!args.track && track) spdlog::info("{}: the sequence has no camera poses: tracking the camera (--track)", args.seq.dir);
     if (track && !args.into.empty())
         throw InputError(fmt::format("{}: --into continues a scene at the sequence's own poses; tracking would start at the "
-                                     "identity pose, not where {} was fused from: fuse the whole sequence in one run",
+                                     "first frame's pose (the identity without poses), not where {} was last tracked: "
+                                     "fuse the whole sequence in one run",
                                      args.seq.dir, args.into));
 
     Scene scene = startingScene(args);
