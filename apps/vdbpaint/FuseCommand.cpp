@@ -152,13 +152,33 @@ FusionOutcome fuseTracking(const FuseArgs& args, const SequenceReader& sequence,
     return outcome;
 }
 
+/// --poses-out DIR/ (or an existing folder): the 7-Scenes per-frame layout instead of a TUM file.
+bool posesOutIsFolder(const FuseArgs& args)
+{
+    return !args.posesOut.empty() && (args.posesOut.back() == '/' || std::filesystem::is_directory(args.posesOut));
+}
+
+/// The fused frames' poses to --poses-out, if given.
+void writePoses(const FuseArgs& args, const Trajectory& trajectory)
+{
+    if (posesOutIsFolder(args)) {
+        writeSevenScenesPoses(args.posesOut, trajectory);
+        spdlog::info("{}: {} camera-to-world poses (7-Scenes frame-NNNNNN.pose.txt)", args.posesOut, trajectory.size());
+    } else if (!args.posesOut.empty()) {
+        writeTumTrajectory(args.posesOut, trajectory);
+        spdlog::info("{}: {} camera-to-world poses (TUM format)", args.posesOut, trajectory.size());
+    }
+}
+
 void runFuse(const FuseArgs& args)
 {
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
     checkOutputPath(args.output, {".vdb"}, {args.into});
-    if (!args.posesOut.empty()) {
+    if (posesOutIsFolder(args)) {
+        prepareOutputFolder(args.posesOut);
+    } else if (!args.posesOut.empty()) {
         checkOutputPath(args.posesOut, {}, {args.into});
         checkDistinctOutputs({args.output, args.posesOut});
     }
@@ -196,10 +216,7 @@ void runFuse(const FuseArgs& args)
                      scene.gtLabel->activeVoxelCount(), scene.gtInstance->activeVoxelCount());
     }
     scene.save(args.output);
-    if (!args.posesOut.empty()) {
-        writeTumTrajectory(args.posesOut, outcome.trajectory);
-        spdlog::info("{}: {} camera-to-world poses (TUM format)", args.posesOut, outcome.trajectory.size());
-    }
+    writePoses(args, outcome.trajectory);
     const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
     const auto voxels = scene.activeVoxelCount();
     fmt::print("fused {} frames ({} skipped), {} active voxels, {:.1f} MiB ({:.1f} B/voxel), median integration "
@@ -261,7 +278,8 @@ void addFuseCommand(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--poses-out", args->posesOut,
                     "Write the camera-to-world pose of each fused frame (tracked, or the sequence's own) in TUM "
-                    "format: 't tx ty tz qx qy qz qw', t the timestamp (TUM) or the frame index");
+                    "format: 't tx ty tz qx qy qz qw', t the timestamp (TUM) or the frame index; or, given a folder "
+                    "(DIR/), one 7-Scenes frame-NNNNNN.pose.txt per frame (NNNNNN the frame index)");
     cmd->callback([args] { runFuse(*args); });
 }
 

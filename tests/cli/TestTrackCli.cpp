@@ -166,3 +166,18 @@ TEST(TrackCli, TrajectoryErrorRejectsBadFilesNamingThem)
     ASSERT_EQ(same.rc, 0) << same.all();
     EXPECT_NE(same.out.find("ATE: RMSE 0.00 cm"), std::string::npos) << same.out;
 }
+
+TEST(TrackCli, PosesOutAFolderWritesTheSevenScenesLayout)
+{
+    TempDir tmp;
+    ASSERT_EQ(runCli(tmp.path, "sample -o seq --frames 8 --size 160x120", "sample").rc, 0);
+    const CliResult r = runCli(tmp.path, "fuse seq --frames 0:8:2 --voxel 0.02 -o a.vdb --poses-out poses/", "fuse");
+    ASSERT_EQ(r.rc, 0) << r.all();
+    for (int i = 0; i < 8; ++i) {
+        const std::string name = fmt::format("frame-{:06d}.pose.txt", i);
+        ASSERT_EQ(fs::exists(tmp.path / "poses" / name), i % 2 == 0) << name << " (frame indices name the files)";
+        if (i % 2) continue;
+        const Pose written = readPoseFile(tmp.path / "poses" / name), original = readPoseFile(tmp.path / "seq" / name);
+        EXPECT_TRUE(written.matrix().isApprox(original.matrix(), 1e-8)) << name;
+    }
+}

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/PoseFile.h"
 #include "vdbpaint/io/ImageFile.h"
 #include "vdbpaint/sample/SensorNoise.h"
 #include "vdbpaint/sample/internal/RayCast.h"
@@ -46,15 +47,6 @@ std::filesystem::path frameFile(const std::filesystem::path& dir, int index, con
 void writeTextFile(const std::filesystem::path& file, const std::string& text)
 {
     writeFileAtomically(file, [&](std::ostream& out) { out << text; });
-}
-
-std::string poseText(const Pose& pose)
-{
-    const Eigen::Matrix4d m = pose.matrix();
-    std::string text;
-    for (int r = 0; r < 4; ++r)
-        text += fmt::format("{:.9e} {:.9e} {:.9e} {:.9e}\n", m(r, 0), m(r, 1), m(r, 2), m(r, 3));
-    return text;
 }
 
 /// Metres to 16-bit millimetres; depths beyond the format's range become invalid.
@@ -254,7 +246,7 @@ void writeSampleSequence(const SyntheticScene& scene, const std::filesystem::pat
         writeImageFile(frameFile(dir, i, "depth.png"), depthToMillimetres(frame.depth));
         writeImageFile(frameFile(dir, i, "label.png"), frame.label);
         writeImageFile(frameFile(dir, i, "instance.png"), frame.instance);
-        writeTextFile(frameFile(dir, i, "pose.txt"), poseText(poses[size_t(i)]));
+        writeTextFile(frameFile(dir, i, "pose.txt"), poseFileText(poses[size_t(i)]));
         if (progress) {
             const std::lock_guard<std::mutex> lock(progressMutex);
             progress(++framesDone);

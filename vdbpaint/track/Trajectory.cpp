@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/PoseFile.h"
 #include "vdbpaint/core/TextInput.h"
 
 #include <fmt/format.h>
@@ -26,6 +27,17 @@ std::string formatTime(double t)
 }
 
 } // namespace
+
+void writeSevenScenesPoses(const std::filesystem::path& dir, const Trajectory& trajectory)
+{
+    bool frameIndices = true;
+    for (const StampedPose& p : trajectory) frameIndices &= std::floor(p.time) == p.time && p.time >= 0 && p.time < 1e6;
+    for (size_t n = 0; n < trajectory.size(); ++n) {
+        const long long index = frameIndices ? static_cast<long long>(trajectory[n].time) : static_cast<long long>(n);
+        const std::string text = poseFileText(trajectory[n].cameraToWorld);
+        writeFileAtomically(dir / fmt::format("frame-{:06d}.pose.txt", index), [&](std::ostream& out) { out << text; });
+    }
+}
 
 void writeTumTrajectory(const std::filesystem::path& file, const Trajectory& trajectory)
 {

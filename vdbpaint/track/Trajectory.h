@@ -24,6 +24,12 @@ using Trajectory = std::vector<StampedPose>;
 /// @throw InputError naming the file when it cannot be written.
 void writeTumTrajectory(const std::filesystem::path& file, const Trajectory& trajectory);
 
+/// Writes one frame-NNNNNN.pose.txt per pose into folder @a dir (the 7-Scenes layout, which
+/// `fuse` reads back), each atomically; NNNNNN is the pose's time when every time is a whole
+/// number (frame indices), else its position in @a trajectory (TUM timestamps).
+/// @throw InputError naming the file when one cannot be written.
+void writeSevenScenesPoses(const std::filesystem::path& dir, const Trajectory& trajectory);
+
 /// Reads a TUM trajectory; quaternions are normalised.
 /// @throw InputError naming the file and line for an unreadable file, a line without 8 numbers,
 ///        a non-finite value or a quaternion far from unit length, and naming the file when it holds no pose.
