@@ -56,6 +56,13 @@ double SequenceFusionReport::medianIntegrationMs() const
     return v[v.size() / 2];
 }
 
+void skipDamagedFrame(const std::string& message, bool strict, std::vector<std::string>& skipped)
+{
+    if (strict) throw FrameError(fmt::format("{} (--strict: stopping, nothing written)", message));
+    spdlog::warn("skipping frame: {}", message);
+    skipped.push_back(message);
+}
+
 SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRange& range, TsdfIntegrator& integrator,
                                   bool strict, const FusionProgress& progress, const FrameObserver& observe)
 {
@@ -78,9 +85,7 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
             report.integrationMs.push_back(ms);
             ++report.fused;
         } catch (const FrameError& e) {
-            if (strict) throw FrameError(fmt::format("{} (--strict: stopping, nothing written)", e.what()));
-            spdlog::warn("skipping frame: {}", e.what());
-            report.skipped.push_back(e.what());
+            skipDamagedFrame(e.what(), strict, report.skipped);
         }
         if (progress) progress(n + 1, frames.size(), ms);
     }

@@ -45,6 +45,11 @@ using FusionProgress = std::function<void(size_t, size_t, double)>;
 /// throws skips the frame like a damaged image.
 using FrameObserver = std::function<void(const RgbdFrame&)>;
 
+/// The damaged-frame policy of the fusion loops (this one and track/TrackedFusion.h): with
+/// @a strict a FrameError saying that nothing is written; else a warning, and @a message kept in
+/// @a skipped.
+void skipDamagedFrame(const std::string& message, bool strict, std::vector<std::string>& skipped);
+
 SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRange& range, TsdfIntegrator& integrator,
                                   bool strict, const FusionProgress& progress = {}, const FrameObserver& observe = {});
 

@@ -18,20 +18,12 @@ double elapsedMs(std::chrono::steady_clock::time_point since)
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
 }
 
-/// Skips a frame: a warning, counted, or with @a strict the error.
-void skipFrame(TrackedFusionReport& report, bool strict, const std::string& message)
-{
-    if (strict) throw FrameError(message); // fuseSequenceTracked adds the --strict note
-    spdlog::warn("skipping frame: {}", message);
-    report.skipped.push_back(message);
-}
-
-/// Tracks @a frame (after the first) and sets its pose; false when the tracker lost it.
-bool trackFrame(FrameTracker& tracker, RgbdFrame& frame, TrackedFusionReport& report, bool strict)
+/// Tracks @a frame (after the first) and sets its pose. @throw FrameError when the tracker lost it.
+void trackFrame(FrameTracker& tracker, RgbdFrame& frame, TrackedFusionReport& report)
 {
     if (!tracker.started()) {
         tracker.start(frame.cameraToWorld);
-        return true;
+        return;
     }
     const TrackingResult r = tracker.track(frame.depth, frame.intrinsics);
     report.trackingMs.push_back(r.rayCastMs + r.alignMs);
@@ -41,11 +33,9 @@ bool trackFrame(FrameTracker& tracker, RgbdFrame& frame, TrackedFusionReport& re
                   r.iterations, r.rayCastMs, r.alignMs);
     if (r.state == TrackingState::Lost) {
         ++report.lost;
-        skipFrame(report, strict, fmt::format("{}: tracking lost: {}", frame.name, r.reason));
-        return false;
+        throw FrameError(fmt::format("{}: tracking lost: {}", frame.name, r.reason));
     }
     frame.cameraToWorld = r.cameraToWorld;
-    return true;
 }
 
 } // namespace
@@ -73,23 +63,20 @@ TrackedFusionReport fuseSequenceTracked(const SequenceReader& sequence, const Fr
             const cv::Mat clipped = internal::clipDepth(frame.depth, float(params.minDepth), float(params.maxDepth));
             if (internal::validDepthCount(clipped) == 0) {
                 ++report.withoutDepth;
-                skipFrame(report, strict, fmt::format("{}: no valid depth within {} to {} m", frame.name, params.minDepth,
-                                                      params.maxDepth));
-            } else if (trackFrame(tracker, frame, report, strict)) {
-                if (observe) observe(frame);
-                const auto t0 = std::chrono::steady_clock::now();
-                integrator.integrate(frame);
-                ms = elapsedMs(t0);
-                report.integrationMs.push_back(ms);
-                ++report.fused;
-                const std::optional<double> time = sequence.timestamp(frames[n]);
-                report.trajectory.push_back({time ? *time : double(frames[n]), frame.cameraToWorld});
-                report.frameIndices.push_back(frames[n]);
+                throw FrameError(fmt::format("{}: no valid depth within {} to {} m", frame.name, params.minDepth, params.maxDepth));
             }
+            trackFrame(tracker, frame, report);
+            if (observe) observe(frame);
+            const auto t0 = std::chrono::steady_clock::now();
+            integrator.integrate(frame);
+            ms = elapsedMs(t0);
+            report.integrationMs.push_back(ms);
+            ++report.fused;
+            const std::optional<double> time = sequence.timestamp(frames[n]);
+            report.trajectory.push_back({time ? *time : double(frames[n]), frame.cameraToWorld});
+            report.frameIndices.push_back(frames[n]);
         } catch (const FrameError& e) {
-            if (strict) throw FrameError(fmt::format("{} (--strict: stopping, nothing written)", e.what()));
-            spdlog::warn("skipping frame: {}", e.what());
-            report.skipped.push_back(e.what());
+            skipDamagedFrame(e.what(), strict, report.skipped);
         }
         if (progress) progress(n + 1, frames.size(), ms);
     }
