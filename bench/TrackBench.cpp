@@ -57,19 +57,19 @@ void BM_Track640x480(benchmark::State& state)
         for (size_t i = 0; i < kModelFrames; ++i) integrator.integrate(frames[i]);
     }
     vdbpaint::FrameTracker tracker(scene, vdbpaint::TrackingParams{});
-    double rayCastMs = 0.0, alignMs = 0.0, inliers = 0.0;
+    double modelViewMs = 0.0, alignMs = 0.0, inliers = 0.0;
     size_t n = 0;
     for (auto _ : state) {
         tracker.start(frames[kModelFrames - 1].cameraToWorld);
         const vdbpaint::TrackingResult r = tracker.track(frames[kModelFrames].depth, frames[kModelFrames].intrinsics);
         if (r.state != vdbpaint::TrackingState::Tracked) state.SkipWithError(("lost: " + r.reason).c_str());
-        rayCastMs += r.rayCastMs;
+        modelViewMs += r.modelViewMs;
         alignMs += r.alignMs;
         inliers += double(r.inliers);
         ++n;
     }
     state.SetLabel(source);
-    state.counters["raycast_ms"] = benchmark::Counter(rayCastMs / double(n));
+    state.counters["model_view_ms"] = benchmark::Counter(modelViewMs / double(n));
     state.counters["align_ms"] = benchmark::Counter(alignMs / double(n));
     state.counters["inliers"] = benchmark::Counter(inliers / double(n));
 }

@@ -4,10 +4,13 @@
 # -DVDBPAINT_TSAN=ON (with VDBPAINT_BUILD_DIR=build-tsan) under ThreadSanitizer. VDBPAINT_TEST_REGEX
 # runs only the tests whose names it matches (ctest -R). Under CI (CI=true), or with
 # VDBPAINT_FUZZ_RUNS=N, each fuzz target then runs N inputs (CI: 20000) from its seeds (fuzz.sh):
-# a fixed count and seed, so a CI finding is found again by the same command.
+# a fixed count and seed, so a CI finding is found again by the same command. CI does not build
+# the benchmarks (no test runs them; bench.sh builds them), which keeps its run under 35 minutes.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_missing_packages
-build_release "$@"
+ci_args=()
+[ "${CI:-}" = "true" ] && ci_args=(-DVDBPAINT_BUILD_BENCH=OFF)
+build_release "${ci_args[@]}" "$@"
 cd "$BUILD_DIR"
 set +e
 ctest --output-on-failure -j "$JOBS" ${VDBPAINT_TEST_REGEX:+-R "$VDBPAINT_TEST_REGEX"} > ctest.log 2>&1

@@ -80,6 +80,11 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
             const auto t0 = std::chrono::steady_clock::now();
             const IntegrationStats stats = integrator.integrate(frame);
             ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            if (stats.voxelsUpdated == 0) {
+                ++report.withoutDepth;
+                ms = -1.0;
+                throw FrameError(fmt::format("{}: no valid depth within the fusion range: nothing fused", frame.name));
+            }
             spdlog::debug("{}: {} leaves ({} new, {} bricks), {} voxels updated, {:.2f} ms", frame.name, stats.leaves,
                           stats.newLeaves, stats.bricks, stats.voxelsUpdated, ms);
             report.integrationMs.push_back(ms);

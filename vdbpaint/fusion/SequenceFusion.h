@@ -5,7 +5,8 @@
 /// Each frame is read (the reader decodes its depth and colour side by side), then integrated;
 /// integrationMs times the integration alone. At the end the integrator is flushed (its weights
 /// and colours written to the scene's grids, once for the whole run), timed as flushMs.
-/// A damaged frame (FrameError) is skipped and reported, or, when @c strict, rethrown.
+/// A damaged frame (FrameError) is skipped and reported, or, when @c strict, rethrown; so is a
+/// frame that updates no voxel (no valid depth within the fusion range), which changes nothing.
 
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
@@ -34,6 +35,7 @@ FrameRange parseFrameRange(const std::string& text);
 struct SequenceFusionReport {
     size_t fused = 0;
     std::vector<std::string> skipped;   ///< "file: reason" of each skipped frame
+    size_t withoutDepth = 0;            ///< of them, frames that updated no voxel (no valid depth in range)
     std::vector<double> integrationMs;  ///< per fused frame, integration only (no reading)
     double flushMs = 0.0;               ///< TsdfIntegrator::flush() after the last frame
     double medianIntegrationMs() const;

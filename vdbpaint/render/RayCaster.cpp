@@ -10,7 +10,6 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <stdexcept>
 
 namespace vdbpaint {
 
@@ -107,15 +106,11 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
 {
     RenderedView view;
     const int w = camera.width, h = camera.height;
-    if (options.startDepth && (options.startDepth->size() != cv::Size(w, h) || options.startDepth->type() != CV_32FC1))
-        throw std::invalid_argument("rayCast: startDepth must be a CV_32FC1 image of the view's size");
     view.depth = cv::Mat::zeros(h, w, CV_32FC1);
-    if (!options.depthOnly) {
-        view.normal = cv::Mat::zeros(h, w, CV_8UC3);
-        view.color = cv::Mat::zeros(h, w, CV_8UC3);
-        view.label = cv::Mat::zeros(h, w, CV_8UC3);
-        view.labelIds = cv::Mat::zeros(h, w, CV_32SC1);
-    }
+    view.normal = cv::Mat::zeros(h, w, CV_8UC3);
+    view.color = cv::Mat::zeros(h, w, CV_8UC3);
+    view.label = cv::Mat::zeros(h, w, CV_8UC3);
+    view.labelIds = cv::Mat::zeros(h, w, CV_32SC1);
     const Eigen::Matrix3d rot = cameraToWorld.linear();
     const Eigen::Vector3d origin = cameraToWorld.translation();
 
@@ -134,15 +129,10 @@ RenderedView rayCast(const Scene& scene, const Intrinsics& camera, const Pose& c
                 const double norm = rayCam.norm();
                 const Eigen::Vector3d dir = rot * (rayCam / norm);
                 // t is metres along the ray; depth along the optical axis is t / norm.
-                double t = -1.0;
-                const float start = options.startDepth ? options.startDepth->at<float>(v, u) : 0.0f;
-                if (start > options.minDepth && start < options.maxDepth)
-                    t = marcher.march(origin, dir, start * norm, options.maxDepth * norm);
-                if (t < 0) t = marcher.march(origin, dir, options.minDepth * norm, options.maxDepth * norm);
+                const double t = marcher.march(origin, dir, options.minDepth * norm, options.maxDepth * norm);
                 if (t < 0) continue;
                 const Eigen::Vector3d p = origin + t * dir;
                 view.depth.at<float>(v, u) = static_cast<float>(t / norm);
-                if (options.depthOnly) continue;
                 const auto sample = [&](double dx, double dy, double dz) {
                     return marcher.sdfSampler.wsSample(openvdb::Vec3d(p.x() + dx, p.y() + dy, p.z() + dz));
                 };

@@ -18,12 +18,6 @@ namespace vdbpaint {
 struct RayCastOptions {
     double minDepth = 0.1;  ///< metres along the optical axis
     double maxDepth = 10.0; ///< metres along the optical axis
-    bool depthOnly = false; ///< fill only the depth image (tracking): the other images stay empty
-    /// Optional CV_32FC1 image of the view's size: where a pixel holds a depth greater than
-    /// minDepth, its ray starts there (metres along the optical axis), and from minDepth only if it
-    /// finds no surface behind. For a view whose surfaces are roughly known (tracking: the new
-    /// frame's measured depth, less a margin); a surface in front of the start is not seen.
-    const cv::Mat* startDepth = nullptr;
 };
 
 struct RenderedView {

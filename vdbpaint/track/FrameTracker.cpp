@@ -1,7 +1,8 @@
 #include "vdbpaint/track/FrameTracker.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/render/RayCaster.h"
+#include "vdbpaint/render/SurfacePoints.h"
+#include "vdbpaint/track/internal/ModelMaps.h"
 #include "vdbpaint/track/internal/OpenCvIcp.h"
 #include "vdbpaint/track/internal/PointMaps.h"
 #include "vdbpaint/track/internal/PointToPlaneIcp.h"
@@ -18,9 +19,6 @@ namespace {
 
 constexpr int kMaxLevels = 4;
 constexpr int kMinTrackedWidth = 40;
-/// The model's rays start this far (a fraction of the measured depth, plus metres) in front of it.
-constexpr float kRayStartMarginFraction = 0.1f;
-constexpr float kRayStartMarginMetres = 0.15f;
 
 double elapsedMs(std::chrono::steady_clock::time_point since)
 {
@@ -64,26 +62,16 @@ internal::OpenCvIcpSettings openCvSettings(const TrackingParams& p)
     return s;
 }
 
-/// Where the model's rays start: the measured depth less a margin for the camera's motion since
-/// the model's pose (0 where the frame has no depth: from the near limit).
-cv::Mat rayStartDepth(const cv::Mat& frameDepth)
-{
-    cv::Mat start(frameDepth.size(), CV_32FC1);
-    for (int v = 0; v < frameDepth.rows; ++v) {
-        const float* d = frameDepth.ptr<float>(v);
-        float* s = start.ptr<float>(v);
-        for (int u = 0; u < frameDepth.cols; ++u)
-            s[u] = d[u] > 0.0f ? std::max(0.0f, d[u] * (1.0f - kRayStartMarginFraction) - kRayStartMarginMetres) : 0.0f;
-    }
-    return start;
-}
-
 } // namespace
 
-FrameTracker::FrameTracker(const Scene& scene, const TrackingParams& params) : mScene(scene), mParams(params)
+FrameTracker::FrameTracker(const Scene& scene, const TrackingParams& params)
+    : mScene(scene), mParams(params), mSplatter(std::make_unique<internal::ModelSplatter>())
 {
     checkParams(mParams);
 }
+
+FrameTracker::~FrameTracker() = default;
+FrameTracker::FrameTracker(FrameTracker&&) noexcept = default;
 
 void FrameTracker::start(const Pose& cameraToWorld)
 {
@@ -110,22 +98,16 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
 
     TrackingResult result;
     auto t0 = std::chrono::steady_clock::now();
-    RayCastOptions view;
-    view.minDepth = mParams.minDepth;
-    view.maxDepth = mParams.maxDepth;
-    view.depthOnly = true;
-    const cv::Mat start = rayStartDepth(frameDepth);
-    view.startDepth = &start;
-    const cv::Mat modelDepth = rayCast(mScene, camera, mPose, nullptr, view).depth;
-    result.rayCastMs = elapsedMs(t0);
+    const auto& model = mSurface.extract(mScene, camera, mPose, {mParams.minDepth, mParams.maxDepth});
+    const auto& target = mSplatter->splat(model, camera, mPose, mScene.voxelSize(), levels);
+    result.modelViewMs = elapsedMs(t0);
 
     t0 = std::chrono::steady_clock::now();
-    const auto target = internal::pointPyramid(modelDepth, camera, levels);
     const auto source = internal::pointPyramid(frameDepth, camera, levels);
     const Pose initial = mParams.predictMotion ? mMotion : Pose::Identity();
     const internal::IcpSolution icp =
         mParams.method == TrackingMethod::OpenCv
-            ? internal::alignWithOpenCv(frameDepth, modelDepth, camera, source, target, initial, openCvSettings(mParams))
+            ? internal::alignWithOpenCv(frameDepth, internal::levelDepth(target[0]), camera, source, target, initial, openCvSettings(mParams))
             : internal::alignPointToPlane(source, target, initial, icpSettings(mParams));
     result.alignMs = elapsedMs(t0);
 

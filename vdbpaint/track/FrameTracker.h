@@ -13,9 +13,10 @@
 /// }
 /// @endcode
 ///
-/// Each frame: the model is ray-cast from the last good pose (render/RayCaster.h, depth only, at
-/// the tracked resolution, each ray starting a margin in front of the measured depth of its pixel);
-/// both depth images become 3-level pyramids of points and normals; point-to-plane ICP
+/// Each frame: the model is seen from the last good pose at the tracked resolution as the surface
+/// points of the fused volume (render/SurfacePoints.h), splatted into point and normal maps
+/// (internal/ModelMaps.h: a 3-level pyramid); the new frame's depth becomes a pyramid of points
+/// and normals too; point-to-plane ICP
 /// (internal/PointToPlaneIcp.h) aligns the new frame to the model view coarse to fine, starting
 /// from the last good pose moved on by the last frame's motion. The result is checked: too few
 /// correspondences, a high residual, a jump larger than a camera moves between frames or a
@@ -24,14 +25,20 @@
 /// same frames give the same poses whatever the thread count.
 
 #include "vdbpaint/core/Camera.h"
+#include "vdbpaint/render/SurfacePoints.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <opencv2/core.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace vdbpaint {
+
+namespace internal {
+class ModelSplatter;
+}
 
 /// How a frame is aligned to the model view.
 enum class TrackingMethod {
@@ -44,8 +51,8 @@ struct TrackingParams {
     double minDepth = 0.2;              ///< metres; nearer depth is not tracked
     double maxDepth = 4.0;              ///< metres; farther depth is not tracked
     /// Frames wider than this (pixels) are tracked at half their resolution, halved again until
-    /// they are not (640x480 at 320x240): each halving quarters the rays of the model's ray cast,
-    /// which dominates the cost. 0: full resolution.
+    /// they are not (640x480 at 320x240): each halving quarters the pixels the ICP matches.
+    /// 0: full resolution.
     int maxTrackedWidth = 320;
     std::vector<int> iterations = {4, 5, 10}; ///< ICP steps per pyramid level, finest first (1-4 levels)
     double maxPointDistance = 0.1;      ///< metres between a point and its model correspondence
@@ -75,7 +82,7 @@ struct TrackingResult {
     double translation = 0.0;      ///< metres moved from the last good pose
     double rotationDegrees = 0.0;  ///< turned from the last good pose
     int iterations = 0;            ///< ICP steps over all levels
-    double rayCastMs = 0.0;        ///< the model view
+    double modelViewMs = 0.0;      ///< the model view: surface points and their maps
     double alignMs = 0.0;          ///< pyramids and ICP
 };
 
@@ -83,6 +90,8 @@ class FrameTracker {
 public:
     /// @throw InputError for inconsistent @a params (depth range, no levels, non-positive limits).
     FrameTracker(const Scene& scene, const TrackingParams& params);
+    ~FrameTracker();
+    FrameTracker(FrameTracker&&) noexcept;
 
     /// Sets the pose of the frame that starts the model; tracking starts from it.
     void start(const Pose& cameraToWorld);
@@ -99,6 +108,8 @@ private:
 
     const Scene& mScene;
     TrackingParams mParams;
+    VisibleSurface mSurface;                          ///< the model's points, buffers kept between frames
+    std::unique_ptr<internal::ModelSplatter> mSplatter; ///< their maps, buffers kept between frames
     Pose mPose = Pose::Identity();
     Pose mMotion = Pose::Identity(); ///< last frame's camera motion, in the last camera's frame
     bool mStarted = false;

@@ -26,11 +26,11 @@ void trackFrame(FrameTracker& tracker, RgbdFrame& frame, TrackedFusionReport& re
         return;
     }
     const TrackingResult r = tracker.track(frame.depth, frame.intrinsics);
-    report.trackingMs.push_back(r.rayCastMs + r.alignMs);
-    spdlog::debug("{}: {} inliers ({:.0f} %), residual {:.2f} mm, {:.3f} m, {:.2f} deg, {} steps, ray cast {:.1f} ms, "
+    report.trackingMs.push_back(r.modelViewMs + r.alignMs);
+    spdlog::debug("{}: {} inliers ({:.0f} %), residual {:.2f} mm, {:.3f} m, {:.2f} deg, {} steps, model view {:.1f} ms, "
                   "ICP {:.1f} ms",
                   frame.name, r.inliers, 100.0 * r.inlierFraction, 1000.0 * r.residual, r.translation, r.rotationDegrees,
-                  r.iterations, r.rayCastMs, r.alignMs);
+                  r.iterations, r.modelViewMs, r.alignMs);
     if (r.state == TrackingState::Lost) {
         ++report.lost;
         throw FrameError(fmt::format("{}: tracking lost: {}", frame.name, r.reason));

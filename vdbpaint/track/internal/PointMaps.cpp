@@ -87,31 +87,42 @@ cv::Mat backProject(const cv::Mat& depth, const Intrinsics& k)
     return points;
 }
 
+namespace {
+
+/// Whether pixel (@a u, @a v) and its four neighbours hold points, and the neighbours' depths
+/// differ by at most @a maxJumpFraction times the pixel's depth along each axis.
+bool hasSmoothNeighbourhood(const cv::Mat& points, int u, int v, float maxJumpFraction)
+{
+    if (u < 1 || v < 1 || u + 1 >= points.cols || v + 1 >= points.rows) return false;
+    const cv::Vec3f &p = points.at<cv::Vec3f>(v, u), &l = points.at<cv::Vec3f>(v, u - 1), &r = points.at<cv::Vec3f>(v, u + 1),
+                    &t = points.at<cv::Vec3f>(v - 1, u), &b = points.at<cv::Vec3f>(v + 1, u);
+    if (!isValid(p) || !isValid(l) || !isValid(r) || !isValid(t) || !isValid(b)) return false;
+    const float maxJump = maxJumpFraction * p[2];
+    return std::abs(r[2] - l[2]) <= maxJump && std::abs(b[2] - t[2]) <= maxJump;
+}
+
+} // namespace
+
 cv::Mat pointNormals(const cv::Mat& points, float maxJumpFraction)
 {
     cv::Mat normals(points.size(), CV_32FC3, cv::Scalar(kNaN, kNaN, kNaN));
     forEachRow(points.rows, [&](int v) {
-        if (v == 0 || v + 1 >= points.rows) return;
-        const cv::Vec3f* up = points.ptr<cv::Vec3f>(v - 1);
-        const cv::Vec3f* row = points.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* down = points.ptr<cv::Vec3f>(v + 1);
-        cv::Vec3f* n = normals.ptr<cv::Vec3f>(v);
         for (int u = 1; u + 1 < points.cols; ++u) {
-            const cv::Vec3f &l = row[u - 1], &r = row[u + 1], &t = up[u], &b = down[u];
-            if (!isValid(row[u]) || !isValid(l) || !isValid(r) || !isValid(t) || !isValid(b)) continue;
-            const float maxJump = maxJumpFraction * row[u][2];
-            if (std::abs(r[2] - l[2]) > maxJump || std::abs(b[2] - t[2]) > maxJump) continue;
+            if (!hasSmoothNeighbourhood(points, u, v, maxJumpFraction)) continue;
             // dy x dx faces the camera (x right, y down, z forward).
-            cv::Vec3f c = (b - t).cross(r - l);
+            const cv::Vec3f d = points.at<cv::Vec3f>(v + 1, u) - points.at<cv::Vec3f>(v - 1, u);
+            cv::Vec3f c = d.cross(points.at<cv::Vec3f>(v, u + 1) - points.at<cv::Vec3f>(v, u - 1));
             const float len = float(cv::norm(c));
             if (len <= 0.0f) continue;
             c /= len;
-            if (c.dot(row[u]) > 0.0f) c = -c;
-            n[u] = c;
+            if (c.dot(points.at<cv::Vec3f>(v, u)) > 0.0f) c = -c;
+            normals.at<cv::Vec3f>(v, u) = c;
         }
     });
     return normals;
 }
+
+float normalJumpFraction(int level) { return kNormalMaxJumpFraction * float(1 << level); }
 
 std::vector<PointLevel> pointPyramid(const cv::Mat& depth, const Intrinsics& intrinsics, int levels)
 {
@@ -120,17 +131,15 @@ std::vector<PointLevel> pointPyramid(const cv::Mat& depth, const Intrinsics& int
     Intrinsics levelIntrinsics = intrinsics;
     levelIntrinsics.width = depth.cols;
     levelIntrinsics.height = depth.rows;
-    float jumpFraction = kNormalMaxJumpFraction;
     for (int l = 0; l < levels; ++l) {
         if (l > 0) {
             levelDepth = halveDepth(levelDepth, kHalvingMaxDifference);
             levelIntrinsics = halveIntrinsics(levelIntrinsics);
-            jumpFraction *= 2.0f; // neighbours twice as far apart
         }
         PointLevel level;
         level.intrinsics = levelIntrinsics;
         level.points = backProject(levelDepth, levelIntrinsics);
-        level.normals = pointNormals(level.points, jumpFraction);
+        level.normals = pointNormals(level.points, normalJumpFraction(l));
         pyramid.push_back(std::move(level));
     }
     return pyramid;

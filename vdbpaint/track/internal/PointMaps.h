@@ -34,6 +34,10 @@ Intrinsics halveIntrinsics(const Intrinsics& intrinsics);
 /// Back-projects a depth image (0 = invalid) into camera-space points.
 cv::Mat backProject(const cv::Mat& depth, const Intrinsics& intrinsics);
 
+/// The largest depth step between the neighbours of a normal, as a fraction of its depth, at
+/// pyramid level @a level (neighbours twice as far apart at each level).
+float normalJumpFraction(int level);
+
 /// Normals from central differences of @a points; none where a neighbour is missing or the
 /// neighbours' depths differ by more than @a maxJumpFraction times the pixel's depth.
 cv::Mat pointNormals(const cv::Mat& points, float maxJumpFraction);

@@ -40,7 +40,7 @@ void accumulateRow(const PointLevel& source, const PointLevel& target, const Eig
         if (std::isnan(normals[u][0])) continue;
         const Eigen::Vector3f q = R * Eigen::Vector3f(points[u][0], points[u][1], points[u][2]) + t;
         if (q.z() <= 0.0f) continue;
-        const int x = int(std::lround(fx * q.x() / q.z() + cx)), y = int(std::lround(fy * q.y() / q.z() + cy));
+        const int x = int(std::floor(fx * q.x() / q.z() + cx + 0.5f)), y = int(std::floor(fy * q.y() / q.z() + cy + 0.5f));
         if (x < 0 || y < 0 || x >= target.points.cols || y >= target.points.rows) continue;
         const cv::Vec3f& m = target.points.at<cv::Vec3f>(y, x);
         const cv::Vec3f& nm = target.normals.at<cv::Vec3f>(y, x);

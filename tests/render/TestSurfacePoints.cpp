@@ -1,0 +1,116 @@
+#include "../fusion/AnalyticFrames.h"
+
+#include "vdbpaint/fusion/TsdfIntegrator.h"
+#include "vdbpaint/render/RayCaster.h"
+#include "vdbpaint/render/SurfacePoints.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace vdbpaint;
+using namespace vdbpaint::test;
+
+namespace {
+
+const Eigen::Vector3d kCentre(0, 0, 1.2);
+constexpr double kRadius = 0.3;
+
+/// A sphere fused from the front and from 25 degrees to either side, 1 cm voxels.
+Scene fusedSphere()
+{
+    Scene scene(0.01, 0.04);
+    TsdfIntegrator fusion(scene, FusionParams{});
+    for (double degrees : {0.0, -25.0, 25.0}) {
+        const double a = degrees * M_PI / 180.0;
+        const Eigen::Vector3d eye = kCentre + 1.2 * Eigen::Vector3d(std::sin(a), 0, -std::cos(a));
+        fusion.integrate(renderFrame(testCamera(), lookAt(eye, kCentre, {0, -1, 0}), sphereHit(kCentre, kRadius)));
+    }
+    fusion.flush();
+    return scene;
+}
+
+const Pose kFront = lookAt({0, 0, 0}, kCentre, {0, -1, 0});
+
+double median(std::vector<double> v)
+{
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+} // namespace
+
+TEST(SurfacePoints, LieOnTheFusedSphereAndFaceTheCamera)
+{
+    const Scene scene = fusedSphere();
+    VisibleSurface surface;
+    const auto& points = surface.extract(scene, testCamera(), kFront, {0.2, 4.0});
+    ASSERT_GT(points.size(), 1000u);
+    std::vector<double> distances, angles;
+    for (const SurfacePoint& p : points) {
+        const Eigen::Vector3d x = p.position.cast<double>(), radial = (x - kCentre).normalized();
+        distances.push_back(std::abs((x - kCentre).norm() - kRadius));
+        angles.push_back(std::acos(std::clamp(radial.dot(p.normal.cast<double>()), -1.0, 1.0)) * 180.0 / M_PI);
+        EXPECT_NEAR(p.normal.norm(), 1.0f, 1e-4f);
+        ASSERT_GT(p.normal.cast<double>().dot(kFront.translation() - x), 0.0) << "a point facing away";
+    }
+    EXPECT_LT(median(distances), 0.001);           // metres
+    EXPECT_LT(*std::max_element(distances.begin(), distances.end()), 0.005);
+    EXPECT_LT(median(angles), 3.0);                // degrees
+}
+
+TEST(SurfacePoints, CoverEveryPixelTheRayCasterHitsAndNoOther)
+{
+    const Scene scene = fusedSphere();
+    // At 80x60 a voxel spans less than a pixel: each hit pixel must hold a point's projection.
+    const Intrinsics k = testCamera(80, 60);
+    const RenderedView cast = rayCast(scene, k, kFront);
+    cv::Mat count(k.height, k.width, CV_32SC1, cv::Scalar(0));
+    VisibleSurface surface;
+    for (const SurfacePoint& p : surface.extract(scene, k, kFront, {0.2, 4.0})) {
+        const Eigen::Vector3d q = kFront.inverse() * p.position.cast<double>();
+        const int u = int(std::lround(k.fx * q.x() / q.z() + k.cx)), v = int(std::lround(k.fy * q.y() / q.z() + k.cy));
+        ASSERT_TRUE(u >= 0 && v >= 0 && u < k.width && v < k.height) << "a point outside the image";
+        ++count.at<int32_t>(v, u);
+    }
+    int hits = 0, covered = 0, elsewhere = 0;
+    for (int v = 0; v < k.height; ++v)
+        for (int u = 0; u < k.width; ++u) {
+            const bool hit = cast.depth.at<float>(v, u) > 0.0f, point = count.at<int32_t>(v, u) > 0;
+            hits += hit;
+            covered += hit && point;
+            elsewhere += !hit && point;
+        }
+    ASSERT_GT(hits, 500);
+    EXPECT_GE(covered, 0.98 * hits);
+    EXPECT_LE(elsewhere, 0.03 * hits); // the silhouette's pixels, which a ray may just miss
+}
+
+TEST(SurfacePoints, TheSameListWhateverTheThreadCount)
+{
+    const Scene scene = fusedSphere();
+    auto extract = [&](size_t threads) {
+        const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        VisibleSurface surface;
+        return surface.extract(scene, testCamera(), kFront, {0.2, 4.0});
+    };
+    const auto one = extract(1), two = extract(2);
+    ASSERT_EQ(one.size(), two.size());
+    for (size_t i = 0; i < one.size(); ++i) {
+        ASSERT_EQ(one[i].voxel, two[i].voxel) << i;
+        ASSERT_EQ(one[i].position, two[i].position) << i;
+    }
+}
+
+TEST(SurfacePoints, NoneBehindTheCameraBeyondTheRangeOrFromBehindTheSurface)
+{
+    const Scene scene = fusedSphere();
+    VisibleSurface surface;
+    EXPECT_TRUE(surface.extract(scene, testCamera(), lookAt({0, 0, 0}, {0, 0, -1}, {0, -1, 0}), {0.2, 4.0}).empty());
+    EXPECT_TRUE(surface.extract(scene, testCamera(), kFront, {0.2, 0.5}).empty());
+    // From inside the sphere every observed point faces away (the ray caster sees nothing either).
+    EXPECT_TRUE(surface.extract(scene, testCamera(), lookAt(kCentre, kCentre + Eigen::Vector3d(0, 0, -1), {0, -1, 0}),
+                                {0.05, 4.0}).empty());
+}
