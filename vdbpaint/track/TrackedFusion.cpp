@@ -18,26 +18,6 @@ double elapsedMs(std::chrono::steady_clock::time_point since)
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
 }
 
-/// Tracks @a frame (after the first) and sets its pose. @throw FrameError when the tracker lost it.
-void trackFrame(FrameTracker& tracker, RgbdFrame& frame, TrackedFusionReport& report)
-{
-    if (!tracker.started()) {
-        tracker.start(frame.cameraToWorld);
-        return;
-    }
-    const TrackingResult r = tracker.track(frame.depth, frame.intrinsics);
-    report.trackingMs.push_back(r.rayCastMs + r.alignMs);
-    spdlog::debug("{}: {} inliers ({:.0f} %), residual {:.2f} mm, {:.3f} m, {:.2f} deg, {} steps, ray cast {:.1f} ms, "
-                  "ICP {:.1f} ms",
-                  frame.name, r.inliers, 100.0 * r.inlierFraction, 1000.0 * r.residual, r.translation, r.rotationDegrees,
-                  r.iterations, r.rayCastMs, r.alignMs);
-    if (r.state == TrackingState::Lost) {
-        ++report.lost;
-        throw FrameError(fmt::format("{}: tracking lost: {}", frame.name, r.reason));
-    }
-    frame.cameraToWorld = r.cameraToWorld;
-}
-
 } // namespace
 
 double TrackedFusionReport::median(std::vector<double> values)
@@ -47,6 +27,70 @@ double TrackedFusionReport::median(std::vector<double> values)
     return values[values.size() / 2];
 }
 
+double trajectoryTime(const SequenceReader& sequence, size_t index)
+{
+    const std::optional<double> time = sequence.timestamp(index);
+    return time ? *time : double(index);
+}
+
+TrackedFrameFusion::TrackedFrameFusion(const SequenceReader& sequence, const Scene& scene, TsdfIntegrator& integrator,
+                                       const TrackingParams& params, bool strict)
+    : mSequence(sequence), mIntegrator(integrator), mParams(params), mStrict(strict), mTracker(scene, params)
+{
+}
+
+void TrackedFrameFusion::track(RgbdFrame& frame)
+{
+    if (!mTracker.started()) {
+        mTracker.start(frame.cameraToWorld);
+        return;
+    }
+    mLastTracking = mTracker.track(frame.depth, frame.intrinsics);
+    const TrackingResult& r = *mLastTracking;
+    mReport.trackingMs.push_back(r.rayCastMs + r.alignMs);
+    spdlog::debug("{}: {} inliers ({:.0f} %), residual {:.2f} mm, {:.3f} m, {:.2f} deg, {} steps, ray cast {:.1f} ms, "
+                  "ICP {:.1f} ms",
+                  frame.name, r.inliers, 100.0 * r.inlierFraction, 1000.0 * r.residual, r.translation, r.rotationDegrees,
+                  r.iterations, r.rayCastMs, r.alignMs);
+    if (r.state == TrackingState::Lost) {
+        ++mReport.lost;
+        throw FrameError(fmt::format("{}: tracking lost: {}", frame.name, r.reason));
+    }
+    frame.cameraToWorld = r.cameraToWorld;
+}
+
+std::optional<RgbdFrame> TrackedFrameFusion::fuseFrame(size_t index, const FrameObserver& observe)
+{
+    try {
+        RgbdFrame frame = mSequence.read(index);
+        const cv::Mat clipped = internal::clipDepth(frame.depth, float(mParams.minDepth), float(mParams.maxDepth));
+        if (internal::validDepthCount(clipped) == 0) {
+            ++mReport.withoutDepth;
+            throw FrameError(fmt::format("{}: no valid depth within {} to {} m", frame.name, mParams.minDepth, mParams.maxDepth));
+        }
+        track(frame);
+        if (observe) observe(frame);
+        const auto t0 = std::chrono::steady_clock::now();
+        mIntegrator.integrate(frame);
+        mReport.integrationMs.push_back(elapsedMs(t0));
+        ++mReport.fused;
+        mReport.trajectory.push_back({trajectoryTime(mSequence, index), frame.cameraToWorld});
+        mReport.frameIndices.push_back(index);
+        return frame;
+    } catch (const FrameError& e) {
+        skipDamagedFrame(e.what(), mStrict, mReport.skipped);
+    }
+    return std::nullopt;
+}
+
+TrackedFusionReport TrackedFrameFusion::finish()
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    mIntegrator.flush();
+    mReport.flushMs = elapsedMs(t0);
+    return mReport;
+}
+
 TrackedFusionReport fuseSequenceTracked(const SequenceReader& sequence, const FrameRange& range, const Scene& scene,
                                         TsdfIntegrator& integrator, const TrackingParams& params, bool strict,
                                         const FusionProgress& progress, const FrameObserver& observe)
@@ -54,36 +98,12 @@ TrackedFusionReport fuseSequenceTracked(const SequenceReader& sequence, const Fr
     const std::vector<size_t> frames = range.indices(sequence.size());
     if (frames.empty())
         throw InputError(fmt::format("--frames selects no frames (the sequence has {})", sequence.size()));
-    FrameTracker tracker(scene, params);
-    TrackedFusionReport report;
+    TrackedFrameFusion fusion(sequence, scene, integrator, params, strict);
     for (size_t n = 0; n < frames.size(); ++n) {
-        double ms = -1.0;
-        try {
-            RgbdFrame frame = sequence.read(frames[n]);
-            const cv::Mat clipped = internal::clipDepth(frame.depth, float(params.minDepth), float(params.maxDepth));
-            if (internal::validDepthCount(clipped) == 0) {
-                ++report.withoutDepth;
-                throw FrameError(fmt::format("{}: no valid depth within {} to {} m", frame.name, params.minDepth, params.maxDepth));
-            }
-            trackFrame(tracker, frame, report);
-            if (observe) observe(frame);
-            const auto t0 = std::chrono::steady_clock::now();
-            integrator.integrate(frame);
-            ms = elapsedMs(t0);
-            report.integrationMs.push_back(ms);
-            ++report.fused;
-            const std::optional<double> time = sequence.timestamp(frames[n]);
-            report.trajectory.push_back({time ? *time : double(frames[n]), frame.cameraToWorld});
-            report.frameIndices.push_back(frames[n]);
-        } catch (const FrameError& e) {
-            skipDamagedFrame(e.what(), strict, report.skipped);
-        }
-        if (progress) progress(n + 1, frames.size(), ms);
+        const bool fused = fusion.fuseFrame(frames[n], observe).has_value();
+        if (progress) progress(n + 1, frames.size(), fused ? fusion.report().integrationMs.back() : -1.0);
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    integrator.flush();
-    report.flushMs = elapsedMs(t0);
-    return report;
+    return fusion.finish();
 }
 
 } // namespace vdbpaint
