@@ -1,6 +1,7 @@
 #include "Commands.h"
 #include "Progress.h"
 #include "SequenceArgs.h"
+#include "TrackingArgs.h"
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
@@ -33,15 +34,10 @@ struct FuseArgs {
     double minDepth = 0.2, maxDepth = 4.0;
     float maxWeight = 128.0f;
     int threads = 0;
-    bool strict = false;
     bool noColor = false;
     bool carve = false;
     bool labels = false;
-    bool track = false;
-    int trackWidth = TrackingParams{}.maxTrackedWidth;
-    std::vector<int> trackIterations = TrackingParams{}.iterations;
-    std::string tracker = "vdbpaint";
-    std::string posesOut;
+    TrackingArgs tracking;
 };
 
 FusionParams fusionParams(const FuseArgs& args)
@@ -80,17 +76,6 @@ Scene startingScene(const FuseArgs& args)
     return Scene(args.voxel, trunc);
 }
 
-TrackingParams trackingParams(const FuseArgs& args)
-{
-    TrackingParams params;
-    params.minDepth = args.minDepth;
-    params.maxDepth = args.maxDepth;
-    params.maxTrackedWidth = args.trackWidth;
-    params.iterations = args.trackIterations;
-    params.method = args.tracker == "opencv" ? TrackingMethod::OpenCv : TrackingMethod::PointToPlane;
-    return params;
-}
-
 /// What either way of fusing gives the summary and --poses-out.
 struct FusionOutcome {
     size_t fused = 0;
@@ -109,12 +94,9 @@ FusionOutcome fuseAtSequencePoses(const FuseArgs& args, const SequenceReader& se
     std::optional<Pose> pending; // the pose of the frame being integrated
     ProgressBar bar("fusing");
     const auto report = fuseSequence(
-        sequence, range, integrator, args.strict,
+        sequence, range, integrator, args.tracking.strict,
         [&](size_t done, size_t total, double ms) {
-            if (ms >= 0 && pending) {
-                const std::optional<double> time = sequence.timestamp(indices[done - 1]);
-                outcome.trajectory.push_back({time ? *time : double(indices[done - 1]), *pending});
-            }
+            if (ms >= 0 && pending) outcome.trajectory.push_back({trajectoryTime(sequence, indices[done - 1]), *pending});
             pending.reset();
             bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped");
         },
@@ -136,7 +118,7 @@ FusionOutcome fuseTracking(const FuseArgs& args, const SequenceReader& sequence,
 {
     ProgressBar bar("tracking");
     const TrackedFusionReport report = fuseSequenceTracked(
-        sequence, range, scene, integrator, trackingParams(args), args.strict,
+        sequence, range, scene, integrator, args.tracking.params(args.minDepth, args.maxDepth), args.tracking.strict,
         [&](size_t done, size_t total, double ms) { bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped"); },
         observe);
     bar.finish();
@@ -152,41 +134,23 @@ FusionOutcome fuseTracking(const FuseArgs& args, const SequenceReader& sequence,
     return outcome;
 }
 
-/// --poses-out DIR/ (or an existing folder): the 7-Scenes per-frame layout instead of a TUM file.
-bool posesOutIsFolder(const FuseArgs& args)
-{
-    return !args.posesOut.empty() && (args.posesOut.back() == '/' || std::filesystem::is_directory(args.posesOut));
-}
-
-/// The fused frames' poses to --poses-out, if given.
-void writePoses(const FuseArgs& args, const Trajectory& trajectory)
-{
-    if (posesOutIsFolder(args)) {
-        writeSevenScenesPoses(args.posesOut, trajectory);
-        spdlog::info("{}: {} camera-to-world poses (7-Scenes frame-NNNNNN.pose.txt)", args.posesOut, trajectory.size());
-    } else if (!args.posesOut.empty()) {
-        writeTumTrajectory(args.posesOut, trajectory);
-        spdlog::info("{}: {} camera-to-world poses (TUM format)", args.posesOut, trajectory.size());
-    }
-}
-
 void runFuse(const FuseArgs& args)
 {
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
     checkOutputPath(args.output, {".vdb"}, {args.into});
-    if (posesOutIsFolder(args)) {
-        prepareOutputFolder(args.posesOut);
-    } else if (!args.posesOut.empty()) {
-        checkOutputPath(args.posesOut, {}, {args.into});
-        checkDistinctOutputs({args.output, args.posesOut});
+    const std::string& posesOut = args.tracking.posesOut;
+    if (posesOutIsFolder(posesOut)) {
+        prepareOutputFolder(posesOut);
+    } else if (!posesOut.empty()) {
+        checkOutputPath(posesOut, {}, {args.into});
+        checkDistinctOutputs({args.output, posesOut});
     }
     const FrameRange range = parseFrameRange(args.seq.frames);
     auto sequence = openSequence(args.seq.dir, args.seq.options());
     spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
-    const bool track = args.track || !sequence->hasPoses();
-    if (!args.track && track) spdlog::info("{}: the sequence has no camera poses: tracking the camera (--track)", args.seq.dir);
+    const bool track = tracksCamera(args.tracking.track, *sequence, args.seq.dir);
     if (track && !args.into.empty())
         throw InputError(fmt::format("{}: --into continues a scene at the sequence's own poses; tracking would start at the "
                                      "first frame's pose (the identity without poses), not where {} was last tracked: "
@@ -216,7 +180,7 @@ void runFuse(const FuseArgs& args)
                      scene.gtLabel->activeVoxelCount(), scene.gtInstance->activeVoxelCount());
     }
     scene.save(args.output);
-    writePoses(args, outcome.trajectory);
+    writePoses(posesOut, outcome.trajectory);
     const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
     const auto voxels = scene.activeVoxelCount();
     fmt::print("fused {} frames ({} skipped), {} active voxels, {:.1f} MiB ({:.1f} B/voxel), median integration "
@@ -243,7 +207,6 @@ void addFuseCommand(CLI::App& app)
         ->check(between(1.0, 255.0))
         ->capture_default_str();
     cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
-    cmd->add_flag("--strict", args->strict, "Stop at the first damaged frame, frame without valid depth (--track) or lost frame (exit non-zero, write nothing)");
     cmd->add_flag("--no-color", args->noColor, "Do not fuse colour");
     cmd->add_flag("--carve", args->carve,
                   "Also update free space more than one truncation in front of the surface (within band leaves)");
@@ -258,28 +221,7 @@ void addFuseCommand(CLI::App& app)
         ->excludes(voxel)
         ->excludes(trunc)
         ->excludes("--labels");
-    cmd->add_flag("--track", args->track,
-                  "Track the camera against the model being fused (frame-to-model ICP) instead of using the "
-                  "sequence's poses; automatic for a sequence without poses. The first frame starts the model at its "
-                  "pose (the identity without poses); lost frames are skipped and counted");
-    cmd->add_option("--track-width", args->trackWidth,
-                    "Track frames wider than this at half resolution, halved until they are not (0: full "
-                    "resolution, slower)")
-        ->check(CLI::Range(0, 100000))
-        ->capture_default_str();
-    cmd->add_option("--track-iterations", args->trackIterations,
-                    "ICP steps per pyramid level, finest first (1 to 4 levels), e.g. 4,5,10")
-        ->delimiter(',')
-        ->capture_default_str();
-    cmd->add_option("--tracker", args->tracker,
-                    "Alignment: vdbpaint (our point-to-plane ICP) or opencv (OpenCV contrib's cv::rgbd::ICPOdometry "
-                    "on the same depth images, for comparison)")
-        ->check(CLI::IsMember({"vdbpaint", "opencv"}))
-        ->capture_default_str();
-    cmd->add_option("--poses-out", args->posesOut,
-                    "Write the camera-to-world pose of each fused frame (tracked, or the sequence's own) in TUM "
-                    "format: 't tx ty tz qx qy qz qw', t the timestamp (TUM) or the frame index; or, given a folder "
-                    "(DIR/), one 7-Scenes frame-NNNNNN.pose.txt per frame (NNNNNN the frame index)");
+    args->tracking.add(*cmd, "exit non-zero, write nothing", "");
     cmd->callback([args] { runFuse(*args); });
 }
 
