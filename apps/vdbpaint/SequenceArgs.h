@@ -1,5 +1,5 @@
 #pragma once
-// Options shared by the commands that read an RGB-D sequence (fuse, accuracy).
+// Options shared by the commands that read an RGB-D sequence (fuse, accuracy, vdbpaint-viewer --sequence).
 #include "../common/CliChecks.h"
 #include "vdbpaint/core/Camera.h"
 #include "vdbpaint/io/SequenceReader.h"

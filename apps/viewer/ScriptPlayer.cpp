@@ -23,6 +23,7 @@ int Viewer::runScript(const std::vector<ScriptEvent>& events)
     }
     if (!mQuit && mSaveAtExit) save(false);
     reportFailedSave();
+    reportStrictStop();
     return 0;
 }
 

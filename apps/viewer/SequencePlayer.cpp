@@ -15,27 +15,45 @@ SequencePlayer::SequencePlayer(const std::filesystem::path& dir, const SequenceO
 
 SequencePlayer::~SequencePlayer() = default;
 
-void SequencePlayer::attach(PaintSession& session, const FusionParams& params)
+void SequencePlayer::attach(PaintSession& session, const FusionParams& params, const std::optional<TrackingParams>& tracking)
 {
     mSession = &session;
     mIntegrator = std::make_unique<TsdfIntegrator>(session.scene(), params);
+    // The viewer applies its own --strict (the replay stops): here a frame is always skipped.
+    if (tracking) mTracking = std::make_unique<TrackedFrameFusion>(*mReader, session.scene(), *mIntegrator, *tracking, false);
 }
 
-void SequencePlayer::fuseNext()
+std::optional<RgbdFrame> SequencePlayer::fuseAtSequencePose(size_t index)
+{
+    try {
+        RgbdFrame frame = mReader->read(index);
+        mIntegrator->integrate(frame);
+        mTrajectory.push_back({trajectoryTime(*mReader, index), frame.cameraToWorld});
+        return frame;
+    }
+    catch (const FrameError& e) {
+        skipDamagedFrame(e.what(), false, mSkipped);
+    }
+    return std::nullopt;
+}
+
+bool SequencePlayer::fuseNext()
 {
     const size_t index = mFrames[mNext++];
+    mSession->pauseWorkers();
+    std::optional<RgbdFrame> fused;
     try {
-        RgbdFrame input = mReader->read(index);
-        mSession->pauseWorkers();
-        mIntegrator->integrate(input);
-        mIntegrator->flush(); // the view and the painting read weights and colours
-        mSession->resumeWorkers(true);
-        mLastInput = std::move(input);
+        fused = mTracking ? mTracking->fuseFrame(index) : fuseAtSequencePose(index);
+        if (fused) mIntegrator->flush(); // the view and the painting read weights and colours
     }
-    catch (const FrameError&) {
+    catch (...) {
         mSession->resumeWorkers(false);
         throw;
     }
+    mSession->resumeWorkers(fused.has_value());
+    if (!fused) return false;
+    mLastInput = std::move(fused);
+    return true;
 }
 
 } // namespace vdbpaint::viewer

@@ -1,4 +1,5 @@
 #include "viewer/Viewer.h"
+#include "../vdbpaint/TrackingArgs.h" // tracksCamera, writePoses: as fuse does
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/export/DccExport.h"
@@ -83,7 +84,8 @@ void Viewer::openSequence()
     Scene scene(mOptions.voxel, trunc);
     if (!mOptions.classes.empty()) scene.classes = ClassTable::read(mOptions.classes);
     mSession = std::make_unique<PaintSession>(std::move(scene), mOptions.session);
-    mSequence->attach(*mSession, mOptions.fusion);
+    const bool track = cli::tracksCamera(mOptions.track, mSequence->reader(), mOptions.sequence.string());
+    mSequence->attach(*mSession, mOptions.fusion, track ? std::optional(mOptions.tracking) : std::nullopt);
     if (mOptions.save.empty()) mOptions.save = mOptions.sequence.filename().string() + ".vdb";
 }
 
@@ -104,6 +106,11 @@ void Viewer::warnOfNewerAutosave()
 
 void Viewer::stepSequence()
 {
+    if (mStrictStop) {
+        mPlaying = false;
+        message(fmt::format("the replay stopped at {} (--strict)", *mStrictStop));
+        return;
+    }
     if (mSequence->finished()) {
         mPlaying = false;
         message("end of the sequence");
@@ -112,12 +119,8 @@ void Viewer::stepSequence()
     // They read the grids fusion writes.
     if (mPendingView.valid()) mPendingView.wait();
     if (mSuggesting.valid()) mSuggesting.wait();
-    try {
-        mSequence->fuseNext();
-    }
-    catch (const FrameError& e) {
-        spdlog::warn("skipped: {}", e.what());
-        message(fmt::format("skipped {}", e.what()));
+    if (!mSequence->fuseNext()) {
+        frameSkipped();
         return;
     }
     updateBounds();
@@ -129,6 +132,23 @@ void Viewer::stepSequence()
         updateFrustum();
     }
     mViewStale = true;
+}
+
+void Viewer::frameSkipped()
+{
+    const std::string& why = mSequence->skipped().back();
+    if (mOptions.strict) {
+        mStrictStop = why;
+        mPlaying = false;
+        message(fmt::format("the replay stopped at {} (--strict)", why));
+    }
+    else message(fmt::format("skipped {}", why));
+    if (mWindow) updateFrustum(); // a lost frame turns it red
+}
+
+void Viewer::reportStrictStop() const
+{
+    if (mStrictStop) throw InputError(fmt::format("{} (--strict: the replay stopped there)", *mStrictStop));
 }
 
 void Viewer::message(const std::string& text)
@@ -158,7 +178,19 @@ bool Viewer::save(bool autosave)
     }
     message(fmt::format("{} {}", autosave ? "autosaved" : "saved", target.string()));
     mLastAutosave = Clock::now();
+    if (!autosave) savePoses();
     return true;
+}
+
+void Viewer::savePoses()
+{
+    if (!mSequence || mOptions.posesOut.empty()) return;
+    try {
+        cli::writePoses(mOptions.posesOut, mSequence->trajectory());
+    }
+    catch (const std::exception& e) {
+        message(fmt::format("could not write the poses: {}", e.what()));
+    }
 }
 
 std::filesystem::path Viewer::keepUnsaved()
@@ -339,6 +371,7 @@ int Viewer::runInteractive()
     render();
     mInteractor->Start();
     reportFailedSave();
+    reportStrictStop();
     return 0;
 }
 

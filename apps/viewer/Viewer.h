@@ -1,8 +1,9 @@
 #pragma once
 // vdbpaint-viewer: a VTK window around a PaintSession. The surface is ray-cast on the CPU
 // (SurfaceView) and shown as the window's background image; the brush ring, the sensor frustum,
-// the legend and the status lines are VTK props drawn over it. Mouse, keys and scripted events
-// all enter through the interactor style, so a scripted paint takes the same path as a real one.
+// the legend and the status lines (with a sequence, the tracking state) are VTK props drawn over
+// it. Mouse, keys and scripted events all enter through the interactor style, so a scripted
+// paint takes the same path as a real one.
 //
 // The class's parts live in one file each: Viewer.cpp (the session: opening, painting, saving,
 // the main loop), ViewerWindow.cpp (the window, the camera and the drawing), KeyMap.cpp (the keys),
@@ -17,6 +18,7 @@
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/EventScript.h"
 #include "vdbpaint/session/PaintSession.h"
+#include "vdbpaint/track/FrameTracker.h"
 
 #include <vtkSmartPointer.h>
 
@@ -61,6 +63,10 @@ struct ViewerOptions {
     std::string frames;               ///< FIRST:LAST:STEP
     double voxel = 0.006, truncation = 0.0; ///< metres (truncation 0: 4 voxels)
     FusionParams fusion;
+    bool track = false;               ///< track the camera even when the sequence has poses (without, always)
+    TrackingParams tracking;
+    bool strict = false;              ///< the replay stops at the first frame that cannot be fused
+    std::string posesOut;             ///< each save writes the fused frames' poses there (TUM; DIR/: 7-Scenes)
 };
 
 /// Figures a scripted run reports (and the status line shows).
@@ -116,6 +122,11 @@ private:
     void warnOfNewerAutosave();
     void paintSegment(int x, int y);
     void stepSequence();
+    /// The frame just played was not fused: says why; with --strict the replay stops there.
+    void frameSkipped();
+    /// After the window closes: @throw InputError naming the frame where --strict stopped the replay.
+    void reportStrictStop() const;
+    void savePoses(); ///< --poses-out, with each save
     bool save(bool autosave); ///< false (with a message) when the volume could not be written
     std::filesystem::path keepUnsaved(); ///< after a failed save: the file that now holds the strokes
     /// When the last save of the volume failed: keeps its unsaved strokes (keepUnsaved) and throws
@@ -186,7 +197,9 @@ private:
     /// Rings at the cached suggestions, the one at @a current highlighted; without it, none.
     void updateSuggestionMarkers(std::optional<size_t> current);
     void updateText();
-    std::string statusText() const;
+    std::string statusText() const;  ///< statusLines(), then a prompt or the latest message
+    std::string statusLines() const; ///< mode, figures, sequence and tracking, saved or not
+    std::string trackingStatus() const; ///< the sequence's poses, or the tracking state
     void updateLegend();
     void render();
     void screenshot(const std::filesystem::path& file);
@@ -235,6 +248,7 @@ private:
     // Sequence replay.
     std::unique_ptr<SequencePlayer> mSequence;
     bool mPlaying = false, mFollow = true;
+    std::optional<std::string> mStrictStop; ///< "file: reason" of the frame where --strict stopped the replay
 
     // VTK.
     vtkSmartPointer<vtkRenderWindow> mWindow;

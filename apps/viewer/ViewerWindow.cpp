@@ -8,6 +8,7 @@
 #include "vdbpaint/render/ImageOutput.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <opencv2/imgproc.hpp>
 
 #include <vtkActor.h>
@@ -45,6 +46,9 @@ constexpr double kMovingFrameMs = 25.0;
 /// The full resolution (and mean-field) return once the camera has been still this long.
 constexpr double kSettleMs = 150.0;
 constexpr double kMessageSeconds = 6.0;
+/// The sensor frustum: tracked (or the sequence's pose), and lost (at the last good pose).
+constexpr double kFrustumColour[3] = {1.0, 0.85, 0.1};
+constexpr double kLostFrustumColour[3] = {1.0, 0.1, 0.1};
 
 const char* displayName(DisplayMode m)
 {
@@ -164,7 +168,7 @@ void Viewer::buildLineActors()
         mOverlay->AddActor(actor);
     };
     lineActor(mRing, mRingActor, 1, 1, 1);
-    lineActor(mFrustum, mFrustumActor, 1.0, 0.85, 0.1);
+    lineActor(mFrustum, mFrustumActor, kFrustumColour[0], kFrustumColour[1], kFrustumColour[2]);
     lineActor(mSpots, mSpotsActor, 1.0, 0.85, 0.1);
     lineActor(mCurrentSpot, mCurrentSpotActor, 1.0, 0.2, 1.0);
 
@@ -527,6 +531,10 @@ void Viewer::updateFrustum()
     mFrustum->SetPoints(points);
     mFrustum->SetLines(lines);
     mFrustum->Modified();
+    const TrackedFrameFusion* tracking = mSequence->tracking();
+    const bool lost = tracking && tracking->lastTracking() && tracking->lastTracking()->state == TrackingState::Lost;
+    const double* colour = lost ? kLostFrustumColour : kFrustumColour;
+    mFrustumActor->GetProperty()->SetColor(colour[0], colour[1], colour[2]);
     mFrustumActor->VisibilityOn();
 }
 
@@ -564,6 +572,15 @@ void Viewer::updateText()
 
 std::string Viewer::statusText() const
 {
+    std::string status = statusLines();
+    if (mTyping) status += fmt::format("\nnew class name: {}_  (Return adds, Esc cancels)", *mTyping);
+    else if (mQuitAsked) status += "\nUnsaved strokes: y saves and quits, n quits without saving, Esc keeps working";
+    else if (!mMessage.empty() && msSince(mMessageTime) < 1e3 * kMessageSeconds) status += "\n" + mMessage;
+    return status + "\n? for help";
+}
+
+std::string Viewer::statusLines() const
+{
     const Scene& scene = mSession->scene();
     const ClassInfo* current = scene.classes.find(mClass);
     std::string status = fmt::format("{} | class {} {} | brush {:.1f} cm | {}{}{}", modeName(mSession->mode()), mClass,
@@ -576,13 +593,23 @@ std::string Viewer::statusText() const
         status += fmt::format("\nforest: {} updates, {} samples | predictions applied: {}", mSession->trainingUpdates(),
                               mSession->trainingSamples(), mSession->predictionsApplied());
     if (mSequence)
-        status += fmt::format("\nframe {}/{} {} (space, n, f: follow {})", mSequence->framesPlayed(), mSequence->frameCount(),
-                              mPlaying ? "playing" : "paused", mFollow ? "on" : "off");
-    status += mSession->unsaved() ? "\n* unsaved strokes (ctrl+s saves)" : "\nsaved";
-    if (mTyping) status += fmt::format("\nnew class name: {}_  (Return adds, Esc cancels)", *mTyping);
-    else if (mQuitAsked) status += "\nUnsaved strokes: y saves and quits, n quits without saving, Esc keeps working";
-    else if (!mMessage.empty() && msSince(mMessageTime) < 1e3 * kMessageSeconds) status += "\n" + mMessage;
-    return status + "\n? for help";
+        status += fmt::format("\nframe {}/{} {} (space, n, f: follow {})\n{}", mSequence->framesPlayed(), mSequence->frameCount(),
+                              mPlaying ? "playing" : "paused", mFollow ? "on" : "off", trackingStatus());
+    return status + (mSession->unsaved() ? "\n* unsaved strokes (ctrl+s saves)" : "\nsaved");
+}
+
+std::string Viewer::trackingStatus() const
+{
+    const TrackedFrameFusion* tracking = mSequence->tracking();
+    if (!tracking) return "camera: the sequence's poses";
+    const TrackedFusionReport& report = tracking->report();
+    std::string status = mSequence->reader().hasPoses() ? "tracking (--track): " : "tracking (the sequence has no poses): ";
+    if (const std::optional<TrackingResult>& last = tracking->lastTracking()) {
+        status += last->state == TrackingState::Lost ? "LOST: " + last->reason : std::string("tracked");
+        status += fmt::format(" | {} inliers, residual {:.2f} mm", last->inliers, 1000.0 * last->residual);
+    }
+    else status += tracking->started() ? "the first frame started the model" : "waiting for a frame with depth";
+    return status + fmt::format(" | {} lost, {} without depth", report.lost, report.withoutDepth);
 }
 
 /// The legend: the classes the number keys reach, and the current one.
@@ -633,6 +660,7 @@ void Viewer::render()
 
 void Viewer::screenshot(const std::filesystem::path& file)
 {
+    mTextDirty = true; // the status as it is now
     render();
     vtkNew<vtkWindowToImageFilter> grab;
     grab->SetInput(mWindow);
@@ -648,6 +676,8 @@ void Viewer::screenshot(const std::filesystem::path& file)
     cv::Mat rgb;
     cv::flip(bottomUp, rgb, 0);
     writeImage(file, rgb);
+    // For scripts to check (the message below them is in the log already).
+    spdlog::info("{} shows the status lines:\n{}", file.string(), statusLines());
     message(fmt::format("screenshot {}", file.string()));
 }
 

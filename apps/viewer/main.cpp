@@ -7,6 +7,7 @@
 #include "vdbpaint/learn/SceneFrame.h"
 #include "../common/CliChecks.h"
 #include "../vdbpaint/SequenceArgs.h" // the options fuse and accuracy take
+#include "../vdbpaint/TrackingArgs.h"  // and those of fuse's tracking
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -24,6 +25,7 @@ struct Args {
     viewer::ViewerOptions options;
     std::string scene, save, classes, events, size = "1024x768", up;
     cli::SequenceArgs seq;
+    cli::TrackingArgs tracking;
 };
 
 void describe(CLI::App& app)
@@ -31,12 +33,14 @@ void describe(CLI::App& app)
     app.description("vdbpaint-viewer: paint semantic labels on a volume with a mouse brush; mean-field spreads them to object "
                     "boundaries (annotate), a forest learns the classes (train) and labels what nobody painted (predict).\n"
                     "Opens a volume from `vdbpaint fuse` or `vdbpaint import`, or replays an RGB-D sequence with --sequence, "
-                    "fusing as it plays. Press ? in the window for the keys.");
+                    "fusing as it plays (tracking the camera when the sequence has no poses, or with --track). Press ? in the window "
+                    "for the keys.");
     app.footer("Events file (--events), one a line, # comments; pixels are window pixels, (0,0) top-left:\n"
                "  class <id> | paint x y [x y ...] | erase x y [...] | lasso x y x y x y [...]\n"
                "  key <name> (e.g. space, n, bracketright, ctrl+z, shift+3) | type <text> | mode annotate|train|predict\n"
                "  radius <metres> | wait <ms> | screenshot <file.png> | camera <4x4 camera-to-world pose file>\n"
-               "A scripted run prints the median frame time while painting and the stroke-to-propagation latency.\n"
+               "A scripted run prints the status lines at each screenshot, then the median frame time while painting and\n"
+               "the stroke-to-propagation latency.\n"
                "Example: xvfb-run -a vdbpaint-viewer scene.vdb --events session.txt --save painted.vdb");
 }
 
@@ -68,6 +72,30 @@ void addOptions(CLI::App& app, Args& a)
     app.add_option("--max-depth", o.fusion.maxDepth, "With --sequence: farthest depth fused, metres")
         ->check(cli::positive())
         ->capture_default_str();
+    a.tracking.add(app, "the replay stops there; the viewer exits non-zero when it closes",
+                   " at each save (the frames fused so far)");
+}
+
+/// The replay's options (--sequence) from the parsed command line. @throw InputError
+void toSequenceOptions(const Args& a, viewer::ViewerOptions& options)
+{
+    const cli::TrackingArgs& t = a.tracking;
+    if (a.seq.dir.empty()) {
+        if (t.track || t.strict || !t.posesOut.empty()) throw InputError("--track, --strict and --poses-out need --sequence");
+        return;
+    }
+    options.sequence = a.seq.dir;
+    options.sequenceOptions = a.seq.options();
+    options.frames = a.seq.frames;
+    options.track = t.track;
+    options.strict = t.strict;
+    options.tracking = t.params(options.fusion.minDepth, options.fusion.maxDepth);
+    options.posesOut = t.posesOut;
+    if (cli::posesOutIsFolder(t.posesOut)) prepareOutputFolder(t.posesOut);
+    else if (!t.posesOut.empty()) {
+        checkOutputKind(t.posesOut, {}, {a.classes, a.events});
+        checkDistinctOutputs({a.save, t.posesOut});
+    }
 }
 
 /// The viewer's options from the parsed command line. @throw InputError
@@ -87,11 +115,7 @@ viewer::ViewerOptions toOptions(const Args& a)
     options.save = a.save;
     options.classes = a.classes;
     if (!a.up.empty()) options.session.up = parseUpVector(a.up);
-    options.sequence = a.seq.dir;
-    if (!a.seq.dir.empty()) {
-        options.sequenceOptions = a.seq.options();
-        options.frames = a.seq.frames;
-    }
+    toSequenceOptions(a, options);
     options.offscreen = !a.events.empty();
     return options;
 }
