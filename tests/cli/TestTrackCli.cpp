@@ -2,15 +2,11 @@
 // sample) with its poses removed: the tracked trajectory against the rendered one, lost and
 // empty frames, --strict.
 #include "../CliRunner.h"
-
-#include "vdbpaint/track/Trajectory.h"
-#include "vdbpaint/track/TrajectoryError.h"
+#include "../track/TrackFixtures.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include <algorithm>
-#include <cmath>
 #include <fmt/format.h>
 
 using namespace vdbpaint;
@@ -19,57 +15,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// 240 frames round the orbit (1.5 degrees and 4.5 cm apart); the tests fuse the first 24.
-constexpr const char* kSample = "sample -o seq --frames 240 --size 160x120";
+// The tests fuse the first 24 frames of kTrackingSample.
 constexpr const char* kFuse = "fuse seq --frames 0:24 --voxel 0.01";
 
 /// Renders the sample into @a dir/seq and writes its rendered poses of frames 0-23 to @a dir/gt.txt.
 void makeSequence(const fs::path& dir)
 {
-    ASSERT_EQ(runCli(dir, kSample, "sample").rc, 0);
+    ASSERT_EQ(runCli(dir, kTrackingSample, "sample").rc, 0);
     const CliResult gt = runCli(dir, std::string(kFuse) + " -o gt.vdb --poses-out gt.txt", "gt");
     ASSERT_EQ(gt.rc, 0) << gt.all();
-}
-
-void removePoses(const fs::path& seq)
-{
-    for (const auto& entry : fs::directory_iterator(seq))
-        if (entry.path().string().size() > 9 && entry.path().string().rfind(".pose.txt") == entry.path().string().size() - 9)
-            fs::remove(entry.path());
-}
-
-void writeDepth(const fs::path& file, const cv::Mat& millimetres) { ASSERT_TRUE(cv::imwrite(file.string(), millimetres)); }
-
-struct PoseDifference {
-    double metres = 0.0, degrees = 0.0;
-};
-
-/// The largest difference between @a tracked and @a rendered over the frames both list: of the
-/// positions after the rigid motion that best aligns the tracked ones to the rendered ones (as
-/// the absolute trajectory error does: a tracked trajectory starts in a world of its own), and of
-/// the rotations from the first common frame (a short arc of positions fixes the alignment's
-/// rotation poorly).
-PoseDifference largestDifference(const Trajectory& tracked, const Trajectory& rendered)
-{
-    std::vector<std::pair<Pose, Pose>> pairs;
-    std::vector<Eigen::Vector3d> from, to;
-    for (const StampedPose& t : tracked) {
-        const auto r = std::find_if(rendered.begin(), rendered.end(), [&](const StampedPose& p) { return p.time == t.time; });
-        if (r == rendered.end()) continue;
-        pairs.emplace_back(t.cameraToWorld, r->cameraToWorld);
-        from.push_back(t.cameraToWorld.translation());
-        to.push_back(r->cameraToWorld.translation());
-    }
-    const Pose alignment = bestRigidAlignment(from, to);
-    PoseDifference worst;
-    for (size_t i = 0; i < pairs.size(); ++i) {
-        worst.metres = std::max(worst.metres, (alignment * from[i] - to[i]).norm());
-        const Eigen::Matrix3d trackedTurn = pairs[0].first.linear().transpose() * pairs[i].first.linear();
-        const Eigen::Matrix3d renderedTurn = pairs[0].second.linear().transpose() * pairs[i].second.linear();
-        const double degrees = Eigen::AngleAxisd(renderedTurn.transpose() * trackedTurn).angle() * 180.0 / M_PI;
-        worst.degrees = std::max(worst.degrees, degrees);
-    }
-    return worst;
 }
 
 } // namespace
@@ -100,7 +54,7 @@ TEST(TrackCli, TrackedTrajectoryOfTheSampleMatchesTheRenderedOne)
 TEST(TrackCli, TrackingIsDeterministicWhateverTheThreadCount)
 {
     TempDir tmp;
-    ASSERT_EQ(runCli(tmp.path, kSample, "sample").rc, 0);
+    ASSERT_EQ(runCli(tmp.path, kTrackingSample, "sample").rc, 0);
     ASSERT_EQ(runCli(tmp.path, std::string(kFuse) + " --track -o a.vdb --poses-out a.txt", "a").rc, 0);
     ASSERT_EQ(runCli(tmp.path, std::string(kFuse) + " --track --threads 1 -o b.vdb --poses-out b.txt", "b").rc, 0);
     EXPECT_EQ(readText(tmp.path / "a.txt"), readText(tmp.path / "b.txt"));

@@ -1,6 +1,6 @@
 // vdbpaint-viewer driven by scripted events under Xvfb: what a paint at a pixel labels, what the
 // screenshots show, what --save writes.
-#include "../CliRunner.h"
+#include "ViewerRunner.h"
 #include "../session/SessionFixtures.h"
 
 #include <gtest/gtest.h>
@@ -14,16 +14,6 @@ using namespace vdbpaint;
 using namespace vdbpaint::test;
 
 namespace {
-
-/// Runs `xvfb-run -a vdbpaint-viewer ARGS` in @a cwd; stdout and stderr together.
-CliResult runViewer(const std::filesystem::path& cwd, const std::string& args)
-{
-    const std::filesystem::path out = cwd / "viewer.out.txt";
-    CliResult r;
-    r.rc = run("cd " + quote(cwd) + " && xvfb-run -a " + quote(viewerPath()) + " " + args + " >" + quote(out) + " 2>&1");
-    r.out = readText(out);
-    return r;
-}
 
 void writePose(const std::filesystem::path& file, const Pose& pose)
 {
