@@ -602,14 +602,15 @@ std::string Viewer::trackingStatus() const
 {
     const TrackedFrameFusion* tracking = mSequence->tracking();
     if (!tracking) return "camera: the sequence's poses";
-    const TrackedFusionReport& report = tracking->report();
-    std::string status = mSequence->reader().hasPoses() ? "tracking (--track): " : "tracking (the sequence has no poses): ";
+    std::string status = mSequence->reader().hasPoses() ? "tracking (--track): " : "tracking (no poses): ", reason;
     if (const std::optional<TrackingResult>& last = tracking->lastTracking()) {
-        status += last->state == TrackingState::Lost ? "LOST: " + last->reason : std::string("tracked");
-        status += fmt::format(" | {} inliers, residual {:.2f} mm", last->inliers, 1000.0 * last->residual);
+        const bool lost = last->state == TrackingState::Lost;
+        status += fmt::format("{} | {} inliers, residual {:.2f} mm", lost ? "LOST" : "tracked", last->inliers, 1000.0 * last->residual);
+        if (lost) reason = "\nlost: " + last->reason;
     }
     else status += tracking->started() ? "the first frame started the model" : "waiting for a frame with depth";
-    return status + fmt::format(" | {} lost, {} without depth", report.lost, report.withoutDepth);
+    const TrackedFusionReport& report = tracking->report();
+    return status + fmt::format(" | {} lost, {} without depth", report.lost, report.withoutDepth) + reason;
 }
 
 /// The legend: the classes the number keys reach, and the current one.

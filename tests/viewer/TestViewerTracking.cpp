@@ -94,7 +94,7 @@ TEST(ViewerTracking, AReplayWithoutPosesTracksAsFuseTrackDoesAndPaintsMeanwhile)
     ASSERT_EQ(r.rc, 0) << r.out;
     EXPECT_NE(r.out.find("seq: the sequence has no camera poses: tracking the camera"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("frame 12/12"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("tracking (the sequence has no poses): tracked | "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("tracking (no poses): tracked | "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(" mm | 0 lost, 0 without depth"), std::string::npos) << r.out;
     EXPECT_GT(frustumPixels(dir.path, "tracked", kTrackedBgr), 30) << "the tracked frustum";
 
@@ -127,7 +127,8 @@ TEST(ViewerTracking, LostAndDepthlessFramesAreReportedAndNotIntegratedAndStrictS
     ASSERT_EQ(r.rc, 0) << r.out;
     EXPECT_NE(r.out.find("skipped seq/frame-000000.depth.png: no valid depth"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("skipped seq/frame-000005.depth.png: tracking lost"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("): LOST: "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("tracking (no poses): LOST | "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\nlost: "), std::string::npos) << "the reason: " << r.out;
     EXPECT_NE(r.out.find("| 1 lost, 1 without depth"), std::string::npos) << r.out;
     EXPECT_GT(frustumPixels(dir.path, "lost", kLostBgr), 30) << "the frustum turns red";
 
