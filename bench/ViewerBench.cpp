@@ -6,6 +6,7 @@
 #include "SyntheticRoom.h"
 
 #include "vdbpaint/io/PlyFile.h"
+#include "vdbpaint/render/SurfaceSplat.h"
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/scene/ScanImport.h"
 #include "vdbpaint/session/PaintSession.h"
@@ -75,6 +76,39 @@ void BM_SurfaceViewCast(benchmark::State& state)
     state.counters["surface_pixels"] = double(seen);
 }
 BENCHMARK(BM_SurfaceViewCast)->ArgName("scale")->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
+/// The full-resolution view splatted from the scene's surface points (render/SurfaceSplat.h),
+/// which are extracted once (BM_SurfacePointsOfTheScene): the per-frame cost whether or not the
+/// camera moves.
+void BM_SurfaceViewSplat(benchmark::State& state)
+{
+    const Prepared& p = prepared();
+    VisibleSurface surface(kPictureBandVoxels);
+    const std::vector<SurfacePoint>& points = surface.extractAll(p.scene);
+    SurfaceSplat splat;
+    size_t seen = 0;
+    for (auto _ : state) {
+        splat.render(points, p.camera, p.pose, p.scene.voxelSize());
+        const SurfaceView view(p.scene, p.camera, p.pose, splat.renderedView(p.scene, points));
+        seen = view.surfacePixels();
+    }
+    state.SetLabel(p.source);
+    state.counters["surface_pixels"] = double(seen);
+    state.counters["points"] = double(points.size());
+}
+BENCHMARK(BM_SurfaceViewSplat)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+/// Extracting every surface point of the scene, once per change of its geometry.
+void BM_SurfacePointsOfTheScene(benchmark::State& state)
+{
+    const Prepared& p = prepared();
+    VisibleSurface surface(kPictureBandVoxels);
+    size_t points = 0;
+    for (auto _ : state) points = surface.extractAll(p.scene).size();
+    state.SetLabel(p.source);
+    state.counters["points"] = double(points);
+}
+BENCHMARK(BM_SurfacePointsOfTheScene)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 void BM_SurfaceViewCompose(benchmark::State& state)
 {

@@ -104,10 +104,9 @@ struct LeafNeighbourhood {
 };
 
 /// The surface points of one leaf (see the file's comment).
-void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccessor& sdf, const ViewFrustum& view,
-                       const Eigen::Vector3d& gridOrigin, double voxel, std::vector<SurfacePoint>& out)
+void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccessor& sdf, const ViewFrustum* view,
+                       const Eigen::Vector3d& gridOrigin, double voxel, float band, std::vector<SurfacePoint>& out)
 {
-    const float band = float(kSurfaceBandVoxels * voxel);
     const LeafNeighbourhood around(leaf, sdf);
     for (auto it = leaf.getValueMask().beginOn(); it; ++it) {
         const openvdb::Index n = it.pos();
@@ -122,7 +121,7 @@ void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccesso
         const Eigen::Vector3d index(ijk.x() - step.x(), ijk.y() - step.y(), ijk.z() - step.z());
         const Eigen::Vector3d world = gridOrigin + voxel * index;
         const Eigen::Vector3d normal = Eigen::Vector3d(g.x(), g.y(), g.z()) / std::sqrt(double(g2));
-        if (normal.dot(view.eye - world) <= 0.0 || !view.sees(world)) continue;
+        if (view && (normal.dot(view->eye - world) <= 0.0 || !view->sees(world))) continue;
         out.push_back({world.cast<float>(), normal.cast<float>(), ijk});
     }
 }
@@ -133,7 +132,15 @@ const std::vector<SurfacePoint>& VisibleSurface::extract(const Scene& scene, con
                                                          const Pose& cameraToWorld, const DepthRange& range)
 {
     const internal::ViewFrustum view{cameraToWorld.linear().transpose(), cameraToWorld.translation(), camera, range};
+    return collect(scene, &view);
+}
+
+const std::vector<SurfacePoint>& VisibleSurface::extractAll(const Scene& scene) { return collect(scene, nullptr); }
+
+const std::vector<SurfacePoint>& VisibleSurface::collect(const Scene& scene, const internal::ViewFrustum* view)
+{
     const double voxel = scene.voxelSize();
+    const float band = float(mBandVoxels * voxel);
     const openvdb::Vec3d o = scene.indexOrigin();
     const Eigen::Vector3d gridOrigin(o.x(), o.y(), o.z());
     using internal::LeafT;
@@ -157,8 +164,8 @@ const std::vector<SurfacePoint>& VisibleSurface::extract(const Scene& scene, con
                 const size_t end = std::min(leaves.leafCount(), (c + 1) * internal::kLeavesPerChunk);
                 for (size_t i = c * internal::kLeavesPerChunk; i < end; ++i) {
                     const LeafT& leaf = leaves.leaf(i);
-                    if (view.maySee(leafCentre(leaf), leafRadius))
-                        internal::leafSurfacePoints(leaf, sdf, view, gridOrigin, voxel, mChunks[c]);
+                    if (!view || view->maySee(leafCentre(leaf), leafRadius))
+                        internal::leafSurfacePoints(leaf, sdf, view, gridOrigin, voxel, band, mChunks[c]);
                 }
             }
         },

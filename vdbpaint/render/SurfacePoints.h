@@ -9,7 +9,7 @@
 ///     ... // world position on the surface, unit normal, voxel
 /// @endcode
 ///
-/// Each observed voxel within kSurfaceBandVoxels of the zero crossing (by its stored distance)
+/// Each observed voxel within a band (kSurfaceBandVoxels) of the zero crossing (by its stored distance)
 /// is moved onto it by one Newton step along its gradient (scene/SdfGradient.h, observed
 /// neighbours only); the points sample the surface without gaps (the band is wider than a voxel
 /// in every direction). Leaves outside the view's frustum are skipped whole, and points facing
@@ -27,8 +27,15 @@
 
 namespace vdbpaint {
 
-/// Stored distances (voxels) within which an observed voxel becomes a surface point.
+namespace internal {
+struct ViewFrustum;
+}
+
+/// Stored distances (voxels) within which an observed voxel becomes a surface point: enough for
+/// tracking; a picture for people (SurfaceSplat.h) takes kPictureBandVoxels, whose extra points
+/// close the gaps on grazing surfaces (the fused distance overstates oblique distances).
 constexpr double kSurfaceBandVoxels = 0.75;
+constexpr double kPictureBandVoxels = 1.0;
 
 struct SurfacePoint {
     Eigen::Vector3f position; ///< world, metres, on the zero crossing
@@ -43,6 +50,8 @@ struct DepthRange {
 
 class VisibleSurface {
 public:
+    explicit VisibleSurface(double bandVoxels = kSurfaceBandVoxels) : mBandVoxels(bandVoxels) {}
+
     /// The front-facing surface points of @a scene that may project into @a camera's image at
     /// @a cameraToWorld, within @a range; valid until the next call. Points are not tested for
     /// occlusion: a z-buffer does that. The buffers of the last call are refilled, not
@@ -51,7 +60,16 @@ public:
     const std::vector<SurfacePoint>& extract(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld,
                                              const DepthRange& range);
 
+    /// Every surface point of @a scene, whichever way it faces: for a view whose geometry does
+    /// not change (a loaded volume being painted), extracted once and splatted from any camera
+    /// (SurfaceSplat.h drops the points facing away).
+    const std::vector<SurfacePoint>& extractAll(const Scene& scene);
+
 private:
+    /// The points of the leaves @a view may see (all leaves when null), facing it (all when null).
+    const std::vector<SurfacePoint>& collect(const Scene& scene, const internal::ViewFrustum* view);
+
+    double mBandVoxels;
     std::vector<std::vector<SurfacePoint>> mChunks; ///< one list per fixed chunk of leaves
     std::vector<SurfacePoint> mPoints;              ///< the chunks' lists joined in order
 };

@@ -49,7 +49,18 @@ SurfaceView::SurfaceView(const Scene& scene, const Intrinsics& camera, const Pos
                          const RayCastOptions& options, bool link)
     : mCamera(camera), mLow(scaled(camera, std::max(1, scale))), mPose(cameraToWorld), mScale(std::max(1, scale))
 {
-    const RenderedView r = rayCast(scene, mLow, mPose, nullptr, options);
+    adopt(scene, rayCast(scene, mLow, mPose, nullptr, options), link);
+}
+
+SurfaceView::SurfaceView(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld,
+                         const RenderedView& rendered, bool link)
+    : mCamera(camera), mLow(camera), mPose(cameraToWorld), mScale(1)
+{
+    adopt(scene, rendered, link);
+}
+
+void SurfaceView::adopt(const Scene& scene, const RenderedView& r, bool link)
+{
     mDepth = r.depth;
     mColour = r.color;
     mShade = cv::Mat::zeros(mLow.height, mLow.width, CV_8UC1);

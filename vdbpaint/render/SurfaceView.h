@@ -46,6 +46,10 @@ public:
     /// run on another thread while the caller's mean-field changes Q.
     SurfaceView(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld, int scale = 1,
                 const RayCastOptions& options = {}, bool link = true);
+    /// The view of an image already rendered at @a camera's resolution (depth, normal and colour
+    /// images, as SurfaceSplat::renderedView gives them).
+    SurfaceView(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld, const RenderedView& rendered,
+                bool link = true);
 
     const Intrinsics& camera() const { return mCamera; }    ///< full resolution
     const Pose& cameraToWorld() const { return mPose; }
@@ -79,6 +83,9 @@ public:
     static constexpr double kBrushDepthToleranceVoxels = 2.5;
 
 private:
+    /// Keeps the depth and colour of @a rendered (at mLow) and shades it.
+    void adopt(const Scene& scene, const RenderedView& rendered, bool link);
+
     Intrinsics mCamera, mLow; ///< full and ray-cast resolution
     Pose mPose;
     int mScale;

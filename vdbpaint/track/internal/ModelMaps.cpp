@@ -3,58 +3,14 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdint>
-#include <cstring>
 #include <limits>
-#include <memory>
 
 namespace vdbpaint::internal {
 
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-constexpr uint64_t kEmpty = std::numeric_limits<uint64_t>::max();
-
-/// Points within this many voxels behind a pixel's nearest belong to its surface.
-constexpr double kSameSurfaceVoxels = 2.0;
-
-/// Orders by a non-negative value (such floats order as their bits), then by point index.
-uint64_t key(float value, size_t index)
-{
-    uint32_t bits;
-    std::memcpy(&bits, &value, sizeof bits);
-    return (uint64_t(bits) << 32) | uint64_t(index);
-}
-
-float keyValue(uint64_t key)
-{
-    const uint32_t bits = uint32_t(key >> 32);
-    float value;
-    std::memcpy(&value, &bits, sizeof value);
-    return value;
-}
-
-struct PixelSpan {
-    long first, last;
-};
-
-/// The pixels whose centres lie within @a half of @a centre (pixels), at least the nearest one,
-/// clipped to [0, @a size): a wider splat would spill a near surface over the one behind it.
-PixelSpan footprint(double centre, double half, int size)
-{
-    const long nearest = long(std::floor(centre + 0.5));
-    const long first = std::min(nearest, long(std::ceil(centre - half))), last = std::max(nearest, long(std::floor(centre + half)));
-    return {std::max(0L, first), std::min(long(size) - 1, last)};
-}
-
-void keepSmallest(std::atomic<uint64_t>& slot, uint64_t key)
-{
-    uint64_t current = slot.load(std::memory_order_relaxed);
-    while (key < current && !slot.compare_exchange_weak(current, key, std::memory_order_relaxed)) {
-    }
-}
 
 /// Half the resolution: each pixel keeps the nearest point of its 2x2 block (a point, not an
 /// average, so it stays on the surface).
@@ -117,9 +73,8 @@ void dropDepthEdges(PointLevel& level, float maxJumpFraction)
 const std::vector<PointLevel>& ModelSplatter::splat(const std::vector<SurfacePoint>& points, const Intrinsics& camera,
                                                    const Pose& cameraToWorld, double voxelSize, int levels)
 {
-    project(points, cameraToWorld);
+    mSplat.render(points, camera, cameraToWorld, voxelSize);
     mPyramid.resize(size_t(levels));
-    fillKeys(camera, voxelSize);
     mPyramid[0].intrinsics = camera;
     resolve(mPyramid[0]);
     for (size_t l = 1; l < mPyramid.size(); ++l) halveLevel(mPyramid[l - 1], mPyramid[l]);
@@ -127,57 +82,6 @@ const std::vector<PointLevel>& ModelSplatter::splat(const std::vector<SurfacePoi
     // the view (the room's sample at 40x30 then kept too few normals to track).
     dropDepthEdges(mPyramid[0], normalJumpFraction(0));
     return mPyramid;
-}
-
-void ModelSplatter::project(const std::vector<SurfacePoint>& points, const Pose& cameraToWorld)
-{
-    const Eigen::Matrix3f toCamera = cameraToWorld.linear().transpose().cast<float>();
-    const Eigen::Vector3f eye = cameraToWorld.translation().cast<float>();
-    mInCamera.resize(points.size());
-    mNormals.resize(points.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-            mInCamera[i] = toCamera * (points[i].position - eye);
-            mNormals[i] = toCamera * points[i].normal;
-        }
-    });
-}
-
-template <typename SplatFunction>
-void ModelSplatter::forEachSplat(const Intrinsics& k, double voxelSize, const SplatFunction& function) const
-{
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, mInCamera.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-            const Eigen::Vector3f& q = mInCamera[i];
-            if (!(q.z() > 0.0f)) continue;
-            const double u = k.fx * q.x() / q.z() + k.cx, v = k.fy * q.y() / q.z() + k.cy;
-            const double half = 0.5 * voxelSize * k.fx / q.z(); // the voxel's half width, pixels
-            const PixelSpan xs = footprint(u, half, k.width), ys = footprint(v, half, k.height);
-            for (long y = ys.first; y <= ys.last; ++y)
-                for (long x = xs.first; x <= xs.last; ++x)
-                    function(i, size_t(y) * size_t(k.width) + size_t(x), float((u - x) * (u - x) + (v - y) * (v - y)));
-        }
-    });
-}
-
-void ModelSplatter::fillKeys(const Intrinsics& k, double voxelSize)
-{
-    const size_t pixels = size_t(k.width) * size_t(k.height);
-    if (pixels != mKeyCount) {
-        mNearest.reset(new std::atomic<uint64_t>[pixels]);
-        mCentred.reset(new std::atomic<uint64_t>[pixels]);
-        mKeyCount = pixels;
-    }
-    for (size_t i = 0; i < pixels; ++i) {
-        mNearest[i].store(kEmpty, std::memory_order_relaxed);
-        mCentred[i].store(kEmpty, std::memory_order_relaxed);
-    }
-    forEachSplat(k, voxelSize, [&](size_t i, size_t pixel, float) { keepSmallest(mNearest[pixel], key(mInCamera[i].z(), i)); });
-    const float sameSurface = float(kSameSurfaceVoxels * voxelSize);
-    forEachSplat(k, voxelSize, [&](size_t i, size_t pixel, float offset2) {
-        const float nearest = keyValue(mNearest[pixel].load(std::memory_order_relaxed));
-        if (mInCamera[i].z() <= nearest + sameSurface) keepSmallest(mCentred[pixel], key(offset2, i));
-    });
 }
 
 void ModelSplatter::resolve(PointLevel& level) const
@@ -190,14 +94,15 @@ void ModelSplatter::resolve(PointLevel& level) const
             cv::Vec3f* p = level.points.ptr<cv::Vec3f>(v);
             cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(v);
             for (int u = 0; u < k.width; ++u) {
-                const uint64_t key = mCentred[size_t(v) * size_t(k.width) + size_t(u)].load(std::memory_order_relaxed);
-                if (key == kEmpty) {
+                const std::optional<size_t> i = mSplat.pointAt(u, v);
+                if (!i) {
                     p[u] = n[u] = cv::Vec3f(kNaN, kNaN, kNaN);
                     continue;
                 }
-                const size_t i = size_t(key & 0xffffffffu);
-                p[u] = cv::Vec3f(mInCamera[i].x(), mInCamera[i].y(), mInCamera[i].z());
-                n[u] = cv::Vec3f(mNormals[i].x(), mNormals[i].y(), mNormals[i].z());
+                const Eigen::Vector3f& q = mSplat.inCamera()[*i];
+                const Eigen::Vector3f& m = mSplat.normalsInCamera()[*i];
+                p[u] = cv::Vec3f(q.x(), q.y(), q.z());
+                n[u] = cv::Vec3f(m.x(), m.y(), m.z());
             }
         }
     });
