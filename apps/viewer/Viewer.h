@@ -15,6 +15,7 @@
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
 #include "vdbpaint/label/Suggestions.h"
+#include "vdbpaint/render/SurfaceSplat.h"
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/EventScript.h"
 #include "vdbpaint/session/PaintSession.h"
@@ -74,7 +75,7 @@ struct ViewerStats {
     std::vector<double> paintFrameMs;   ///< frame times while a paint drag was active
     std::vector<double> frameMs;        ///< all frame times
     std::vector<double> latencyMs;      ///< stroke to first rendered propagation
-    std::vector<double> raycastMs;      ///< full-resolution ray-casts
+    std::vector<double> fullViewMs;     ///< full-resolution views (splatted, or ray-cast while a sequence fuses)
     static double median(std::vector<double> v);
 };
 
@@ -187,6 +188,9 @@ private:
     RayCastOptions rayRange(const Pose& pose) const;
     void updateBounds();
     void refreshView(int scale);
+    /// Whether views are splatted (the geometry is fixed) rather than ray-cast.
+    bool splatsViews() const { return !mSequence; }
+    std::unique_ptr<SurfaceView> splattedView(const Intrinsics& k, const Pose& pose);
     void takePendingView(bool wait);
     void startPendingView(const Intrinsics& k);
     void updateImage();
@@ -216,6 +220,11 @@ private:
     Eigen::Vector3d mBoundsMin = Eigen::Vector3d::Zero(), mBoundsMax = Eigen::Vector3d::Zero(); ///< of the scene, world
     Clock::time_point mLastCameraChange;
     std::atomic<double> mNsPerRay{200.0}; ///< measured ray-cast cost, to size the level of detail
+    /// The scene's surface points, splatted into every view of a scene whose geometry does not
+    /// change (no sequence fusing into it): full resolution at every frame, no level of detail.
+    VisibleSurface mSurface{kPictureBandVoxels};
+    SurfaceSplat mSplat;
+    bool mSurfaceExtracted = false;
     DisplayMode mDisplay = DisplayMode::Blend;
     std::bitset<256> mHidden;
     int mClass = 0;

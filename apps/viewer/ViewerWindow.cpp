@@ -349,15 +349,26 @@ RayCastOptions Viewer::rayRange(const Pose& pose) const
     return range;
 }
 
+std::unique_ptr<SurfaceView> Viewer::splattedView(const Intrinsics& k, const Pose& pose)
+{
+    const Scene& scene = mSession->scene();
+    if (!mSurfaceExtracted) mSurface.extractAll(scene);
+    mSurfaceExtracted = true;
+    mSplat.render(mSurface.points(), k, pose, scene.voxelSize());
+    return std::make_unique<SurfaceView>(scene, k, pose, mSplat.renderedView(scene, mSurface.points()));
+}
+
 void Viewer::refreshView(int scale)
 {
     const auto start = Clock::now();
     const Pose pose = viewPose();
-    mView = std::make_unique<SurfaceView>(mSession->scene(), viewIntrinsics(), pose, scale, rayRange(pose));
+    if (splatsViews()) scale = 1;
+    mView = splatsViews() ? splattedView(viewIntrinsics(), pose)
+                          : std::make_unique<SurfaceView>(mSession->scene(), viewIntrinsics(), pose, scale, rayRange(pose));
     const double ms = msSince(start);
     const double rays = double(mView->camera().width) * mView->camera().height / double(scale * scale);
     mNsPerRay = 1e6 * ms / std::max(1.0, rays);
-    if (scale == 1) mStats.raycastMs.push_back(ms);
+    if (scale == 1) mStats.fullViewMs.push_back(ms);
     mViewStale = false;
     mImageStale = true;
 }

@@ -124,9 +124,9 @@ void printStats(const viewer::ViewerStats& s)
 {
     const double paintMs = viewer::ViewerStats::median(s.paintFrameMs);
     fmt::print("painting: {} frames, median {:.1f} ms/frame ({:.1f} fps); stroke to first propagation: median {:.1f} ms over {} "
-               "strokes; full-resolution ray-cast: median {:.1f} ms\n",
+               "strokes; full-resolution view: median {:.1f} ms\n",
                s.paintFrameMs.size(), paintMs, paintMs > 0 ? 1e3 / paintMs : 0.0, viewer::ViewerStats::median(s.latencyMs), s.latencyMs.size(),
-               viewer::ViewerStats::median(s.raycastMs));
+               viewer::ViewerStats::median(s.fullViewMs));
 }
 
 } // namespace

@@ -64,6 +64,8 @@ public:
     /// not change (a loaded volume being painted), extracted once and splatted from any camera
     /// (SurfaceSplat.h drops the points facing away).
     const std::vector<SurfacePoint>& extractAll(const Scene& scene);
+    /// The points of the last extraction.
+    const std::vector<SurfacePoint>& points() const { return mPoints; }
 
 private:
     /// The points of the leaves @a view may see (all leaves when null), facing it (all when null).
