@@ -10,13 +10,13 @@
 #                           camera tracking against the fused model, trajectories
 #   5 learn                 features, the forest, its predictions
 #   6 eval, export, sample  evaluation, export, synthetic scenes
-#   7 session               the interactive painting session
+#   7 session, batch        the interactive painting session; batch manifests and done-records
 # A folder missing from the table is a violation too: a new folder gets its layer here.
 #
 # Usage: cmake -DSOURCE_DIR=<repository root> -P CheckLayering.cmake
 # Exits non-zero, naming each file and include at fault, when a rule is broken.
 
-set(layers core=0 io=1 scene=2 fusion=3 render=3 segment=3 label=4 track=4 learn=5 eval=6 export=6 sample=6 session=7)
+set(layers core=0 io=1 scene=2 fusion=3 render=3 segment=3 label=4 track=4 learn=5 eval=6 export=6 sample=6 session=7 batch=7)
 
 if(NOT SOURCE_DIR)
   message(FATAL_ERROR "CheckLayering.cmake: pass -DSOURCE_DIR=<repository root>")

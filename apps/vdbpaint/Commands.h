@@ -26,6 +26,7 @@ void addTrainCommand(CLI::App& app);
 void addPredictCommand(CLI::App& app);
 void addSegmentCommand(CLI::App& app);
 void addTrajectoryErrorCommand(CLI::App& app);
+void addBatchCommand(CLI::App& app);
 
 /// --solver (into @a method), --radius (named @a radiusOption where a command's --radius means
 /// something else), --theta-*, --sigma-*, --theta-bg, --theta-seg, --seg-*, --confidence (defined

@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "Steps.h"
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
@@ -19,11 +20,7 @@ namespace vdbpaint::cli {
 
 namespace {
 
-struct ExportArgs {
-    std::string input, vdb, mesh, meshPerClass, compression = "blosc", meshColor = "surface";
-};
-
-void writeClassMeshes(const ExportArgs& args, const Scene& scene)
+std::string writeClassMeshes(const ExportArgs& args, const Scene& scene)
 {
     ClassMeshOptions options;
     options.colorByLabel = args.meshColor == "label";
@@ -31,10 +28,19 @@ void writeClassMeshes(const ExportArgs& args, const Scene& scene)
     std::vector<std::string> written;
     for (const ClassMesh& part : exportClassMeshes(scene, args.meshPerClass, options))
         written.push_back(fmt::format("{} ({} triangles)", part.fileName, part.mesh.triangles.size()));
-    fmt::print("wrote {}: {}\n", args.meshPerClass, written.empty() ? "nothing, the mesh is empty" : fmt::format("{}", fmt::join(written, ", ")));
+    return fmt::format("wrote {}: {}", args.meshPerClass, written.empty() ? "nothing, the mesh is empty" : fmt::format("{}", fmt::join(written, ", ")));
 }
 
 void runExport(const ExportArgs& args)
+{
+    checkExportOutputs(args);
+    const Scene scene = Scene::load(args.input);
+    for (const std::string& line : exportScene(scene, args)) fmt::print("{}\n", line);
+}
+
+} // namespace
+
+void checkExportOutputs(const ExportArgs& args)
 {
     if (args.vdb.empty() && args.mesh.empty() && args.meshPerClass.empty())
         throw InputError("export: give --vdb FILE, --mesh FILE and/or --mesh-per-class DIR");
@@ -42,30 +48,33 @@ void runExport(const ExportArgs& args)
     if (!args.mesh.empty()) checkOutputPath(args.mesh, {".ply"}, {args.input});
     checkDistinctOutputs({args.vdb, args.mesh});
     if (!args.meshPerClass.empty()) prepareOutputFolder(args.meshPerClass);
-    const Scene scene = Scene::load(args.input);
+}
+
+std::vector<std::string> exportScene(const Scene& scene, const ExportArgs& args)
+{
     const bool byLabel = args.meshColor == "label";
     const auto needsLabels = [&](const char* option) {
         if (!scene.label) throw InputError(fmt::format("{}: {} needs a label grid (run label or predict first)", args.input, option));
     };
     if (byLabel && !args.mesh.empty()) needsLabels("--mesh-color label");
     if (!args.meshPerClass.empty()) needsLabels("--mesh-per-class");
+    std::vector<std::string> written;
     if (!args.vdb.empty()) {
         DccExportOptions options;
         options.compression = args.compression;
         const std::vector<std::string> grids = exportDccVdb(scene, args.vdb, options);
-        fmt::print("wrote {} ({})\n", args.vdb, fmt::join(grids, ", "));
+        written.push_back(fmt::format("wrote {} ({})", args.vdb, fmt::join(grids, ", ")));
     }
     if (!args.mesh.empty()) {
         TriangleMesh mesh = extractTriangleMesh(scene, /*withColor=*/!byLabel); // label colours replace the fused ones
         if (byLabel) colorVerticesByLabel(mesh, scene.classes);
         writePly(args.mesh, mesh, versionString());
-        fmt::print("wrote {} ({} vertices, {} triangles{})\n", args.mesh, mesh.points.size(), mesh.triangles.size(),
-                   mesh.labels.empty() ? "" : ", per-vertex label");
+        written.push_back(fmt::format("wrote {} ({} vertices, {} triangles{})", args.mesh, mesh.points.size(), mesh.triangles.size(),
+                                      mesh.labels.empty() ? "" : ", per-vertex label"));
     }
-    if (!args.meshPerClass.empty()) writeClassMeshes(args, scene);
+    if (!args.meshPerClass.empty()) written.push_back(writeClassMeshes(args, scene));
+    return written;
 }
-
-} // namespace
 
 void addExportCommand(CLI::App& app)
 {

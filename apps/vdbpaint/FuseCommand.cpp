@@ -1,7 +1,6 @@
 #include "Commands.h"
 #include "Progress.h"
-#include "SequenceArgs.h"
-#include "TrackingArgs.h"
+#include "Steps.h"
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
@@ -24,21 +23,6 @@
 namespace vdbpaint::cli {
 
 namespace {
-
-struct FuseArgs {
-    SequenceArgs seq;
-    std::string output;
-    std::string into;
-    double voxel = 0.006;
-    double trunc = 0.0;
-    double minDepth = 0.2, maxDepth = 4.0;
-    float maxWeight = 128.0f;
-    int threads = 0;
-    bool noColor = false;
-    bool carve = false;
-    bool labels = false;
-    TrackingArgs tracking;
-};
 
 FusionParams fusionParams(const FuseArgs& args)
 {
@@ -76,23 +60,14 @@ Scene startingScene(const FuseArgs& args)
     return Scene(args.voxel, trunc);
 }
 
-/// What either way of fusing gives the summary and --poses-out.
-struct FusionOutcome {
-    size_t fused = 0;
-    size_t skipped = 0;
-    double medianIntegrationMs = 0.0;
-    double flushMs = 0.0;
-    Trajectory trajectory; ///< the fused frames' poses
-};
-
 /// Fuses at the sequence's own poses (fusion/SequenceFusion.h), keeping the poses of the fused frames.
 FusionOutcome fuseAtSequencePoses(const FuseArgs& args, const SequenceReader& sequence, const FrameRange& range,
-                                  TsdfIntegrator& integrator, const FrameObserver& observe)
+                                  TsdfIntegrator& integrator, const FrameObserver& observe, const StepProgress& progress)
 {
     FusionOutcome outcome;
     const std::vector<size_t> indices = range.indices(sequence.size());
     std::optional<Pose> pending; // the pose of the frame being integrated
-    ProgressBar bar("fusing");
+    ProgressBar bar("fusing", progress);
     const auto report = fuseSequence(
         sequence, range, integrator, args.tracking.strict,
         [&](size_t done, size_t total, double ms) {
@@ -114,9 +89,10 @@ FusionOutcome fuseAtSequencePoses(const FuseArgs& args, const SequenceReader& se
 
 /// Fuses while tracking the camera (track/TrackedFusion.h).
 FusionOutcome fuseTracking(const FuseArgs& args, const SequenceReader& sequence, const FrameRange& range,
-                           const Scene& scene, TsdfIntegrator& integrator, const FrameObserver& observe)
+                           const Scene& scene, TsdfIntegrator& integrator, const FrameObserver& observe,
+                           const StepProgress& progress)
 {
-    ProgressBar bar("tracking");
+    ProgressBar bar("tracking", progress);
     const TrackedFusionReport report = fuseSequenceTracked(
         sequence, range, scene, integrator, args.tracking.params(args.minDepth, args.maxDepth), args.tracking.strict,
         [&](size_t done, size_t total, double ms) { bar.update(done, total, ms >= 0 ? fmt::format("{:.1f} ms/frame", ms) : "skipped"); },
@@ -147,38 +123,9 @@ void runFuse(const FuseArgs& args)
         checkOutputPath(posesOut, {}, {args.into});
         checkDistinctOutputs({args.output, posesOut});
     }
-    const FrameRange range = parseFrameRange(args.seq.frames);
-    auto sequence = openSequence(args.seq.dir, args.seq.options());
-    spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
-    const bool track = tracksCamera(args.tracking.track, *sequence, args.seq.dir);
-    if (track && !args.into.empty())
-        throw InputError(fmt::format("{}: --into continues a scene at the sequence's own poses; tracking would start at the "
-                                     "first frame's pose (the identity without poses), not where {} was last tracked: "
-                                     "fuse the whole sequence in one run",
-                                     args.seq.dir, args.into));
-
-    Scene scene = startingScene(args);
-    TsdfIntegrator integrator(scene, fusionParams(args));
-    std::optional<LabelImageFusion> labels;
-    FrameObserver observe;
-    if (args.labels) {
-        readSequenceClasses(args.seq.dir, scene);
-        labels.emplace(scene);
-        observe = [&](const RgbdFrame& frame) { labels->addFrame(frame); };
-    }
-
-    const FusionOutcome outcome = track ? fuseTracking(args, *sequence, range, scene, integrator, observe)
-                                        : fuseAtSequencePoses(args, *sequence, range, integrator, observe);
-    spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", outcome.flushMs);
-    if (outcome.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args.seq.dir));
-    if (scene.activeVoxelCount() == 0)
-        throw InputError(fmt::format("{}: no voxel was observed: no depth lies within --min-depth {} and --max-depth {} m",
-                                     args.seq.dir, args.minDepth, args.maxDepth));
-    if (labels) {
-        labels->writeTo(scene);
-        spdlog::info("ground truth from {} labelled pixels: {} gt_label voxels, {} gt_instance voxels", labels->voteCount(),
-                     scene.gtLabel->activeVoxelCount(), scene.gtInstance->activeVoxelCount());
-    }
+    const Fused fused = fuseInput(args);
+    const Scene& scene = fused.scene;
+    const FusionOutcome& outcome = fused.outcome;
     scene.save(args.output);
     writePoses(posesOut, outcome.trajectory);
     const double mib = double(scene.memoryBytes()) / (1024.0 * 1024.0);
@@ -189,6 +136,45 @@ void runFuse(const FuseArgs& args)
                outcome.medianIntegrationMs, args.output);
 }
 } // namespace
+
+Fused fuseInput(const FuseArgs& args, const StepProgress& progress)
+{
+    const FrameRange range = parseFrameRange(args.seq.frames);
+    auto sequence = openSequence(args.seq.dir, args.seq.options());
+    spdlog::info("{}: {} sequence, {} frames", args.seq.dir, sequence->format(), sequence->size());
+    const bool track = tracksCamera(args.tracking.track, *sequence, args.seq.dir);
+    if (track && !args.into.empty())
+        throw InputError(fmt::format("{}: --into continues a scene at the sequence's own poses; tracking would start at the "
+                                     "first frame's pose (the identity without poses), not where {} was last tracked: "
+                                     "fuse the whole sequence in one run",
+                                     args.seq.dir, args.into));
+
+    Fused fused{startingScene(args), {}};
+    Scene& scene = fused.scene;
+    { // the integrator and the label fusion refer to the scene: done with it before it is returned
+        TsdfIntegrator integrator(scene, fusionParams(args));
+        std::optional<LabelImageFusion> labels;
+        FrameObserver observe;
+        if (args.labels) {
+            readSequenceClasses(args.seq.dir, scene);
+            labels.emplace(scene);
+            observe = [&](const RgbdFrame& frame) { labels->addFrame(frame); };
+        }
+        fused.outcome = track ? fuseTracking(args, *sequence, range, scene, integrator, observe, progress)
+                              : fuseAtSequencePoses(args, *sequence, range, integrator, observe, progress);
+        spdlog::info("weights and colours written to the scene's grids in {:.0f} ms", fused.outcome.flushMs);
+        if (fused.outcome.fused == 0) throw InputError(fmt::format("{}: no frame could be fused", args.seq.dir));
+        if (scene.activeVoxelCount() == 0)
+            throw InputError(fmt::format("{}: no voxel was observed: no depth lies within --min-depth {} and --max-depth {} m",
+                                         args.seq.dir, args.minDepth, args.maxDepth));
+        if (labels) {
+            labels->writeTo(scene);
+            spdlog::info("ground truth from {} labelled pixels: {} gt_label voxels, {} gt_instance voxels", labels->voteCount(),
+                         scene.gtLabel->activeVoxelCount(), scene.gtInstance->activeVoxelCount());
+        }
+    }
+    return fused;
+}
 
 void addFuseCommand(CLI::App& app)
 {

@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "Steps.h"
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
@@ -24,20 +25,6 @@ namespace vdbpaint::cli {
 
 namespace {
 
-struct ImportArgs {
-    std::string scan;
-    std::string output;
-    std::string classes;
-    std::string grid;
-    std::string into;
-    double voxel = 0.02;
-    double trunc = 0.0;
-    std::vector<double> viewpoint;
-    int neighbours = 16;
-    int threads = 0;
-    std::vector<std::string> plyOnly; ///< the PLY options given on the command line
-};
-
 /// Warns about scan label ids the class table lacks.
 void warnUnknownLabels(const ScanData& scan, const ClassTable& classes, const ImportArgs& args)
 {
@@ -48,12 +35,6 @@ void warnUnknownLabels(const ScanData& scan, const ClassTable& classes, const Im
     if (!unknown.empty())
         spdlog::warn("{}: {} label ids are not in {} (first: {})", args.scan, unknown.size(), args.classes, *unknown.begin());
 }
-
-/// An imported scene, and what it was made of ("N points (T triangles)", "level set 'name'").
-struct Imported {
-    Scene scene;
-    std::string what;
-};
 
 /// A PLY point cloud or mesh, splatted at --voxel.
 Imported importPlyFile(const ImportArgs& args, const ClassTable& classes)
@@ -129,14 +110,10 @@ void runImport(ImportArgs& args)
     const auto start = std::chrono::steady_clock::now();
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args.threads);
-    const Importer importer = importerFor(args.scan);
+    importerFor(args.scan);
     checkOutputPath(args.output, {".vdb"}, {args.scan, args.classes, args.into});
-    // Read the class table first: a bad one should fail before the long part.
-    ClassTable classes;
-    if (!args.classes.empty()) classes = ClassTable::read(args.classes);
-    Imported imported = importer(args, classes);
-    Scene& scene = imported.scene;
-    if (!args.classes.empty() || args.into.empty()) scene.classes = classes; // --into keeps the scene's unless given
+    Imported imported = importInput(args);
+    const Scene& scene = imported.scene;
     scene.save(args.output);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print("imported {} at {:.6g} m voxels: {} active voxels, {:.1f} MiB, {} gt-labelled voxels, {:.2f} s -> {}\n", imported.what,
@@ -145,6 +122,17 @@ void runImport(ImportArgs& args)
 }
 
 } // namespace
+
+Imported importInput(const ImportArgs& args)
+{
+    const Importer importer = importerFor(args.scan);
+    // Read the class table first: a bad one should fail before the long part.
+    ClassTable classes;
+    if (!args.classes.empty()) classes = ClassTable::read(args.classes);
+    Imported imported = importer(args, classes);
+    if (!args.classes.empty() || args.into.empty()) imported.scene.classes = classes; // --into keeps the scene's unless given
+    return imported;
+}
 
 void addImportCommand(CLI::App& app)
 {

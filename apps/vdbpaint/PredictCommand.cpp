@@ -1,6 +1,7 @@
 #include "Commands.h"
 #include "../common/CliChecks.h"
 #include "Progress.h"
+#include "Steps.h"
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/OutputPath.h"
@@ -47,16 +48,34 @@ void adoptModelClasses(Scene& scene, const StreamingForest& forest, const std::s
 
 } // namespace
 
+PredictReport predictScene(Scene& scene, const StreamingForest& forest, PredictArgs& args, const StepProgress& progress)
+{
+    if (!args.classes.empty()) scene.classes = ClassTable::read(args.classes);
+    adoptModelClasses(scene, forest, args.input, args.model);
+    const SceneFrame frame = estimateSceneFrame(scene, upOption(args.up));
+    const VoxelOrientedPatch features(scene, frame, vopParamsFromLayout(forest.featureLayout()));
+    PredictReport report;
+    const openvdb::Int64Grid::Ptr predictions =
+        predictBand(scene, features, forest, &report.forest, temperedPrior(forest.classPrior(), args.priorPower));
+    scene.forestLabel = predictionLabels(*predictions, scene);
+    args.params.method = args.method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
+    MeanFieldSolver solver(scene, args.params);
+    blendPredictions(scene, *predictions, args.gamma);
+    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(scene.classes.size()), args.unaryWeight));
+    if (args.iterations > 0) {
+        ProgressBar bar("mean-field", progress);
+        report.meanField = solveToConvergence(solver, args.iterations, [&](int i, const MeanFieldStepStats& step) {
+            bar.update(size_t(i), size_t(args.iterations), fmt::format("{} labels changed", step.changedLabels));
+        });
+        report.smoothed = true;
+    }
+    solver.writeLabels();
+    return report;
+}
+
 void addPredictCommand(CLI::App& app)
 {
-    struct Args {
-        std::string input, output, model, classes, up, method = "fast";
-        int iterations = 200;
-        float gamma = 0.5f, unaryWeight = kPredictionUnaryWeight;
-        float priorPower = kPriorPower;
-        MeanFieldParams params = predictionSmoothingParams();
-    };
-    auto args = std::make_shared<Args>();
+    auto args = std::make_shared<PredictArgs>();
     CLI::App* cmd = app.add_subcommand("predict", "Label a volume with a trained forest (eq. 9 unaries), then smooth with mean-field "
                                                   "(writes forest_label, label, label_q)");
     cmd->add_option("SCENE", args->input, "Volume from fuse or import (user labels in it are kept)")->required();
@@ -81,30 +100,13 @@ void addPredictCommand(CLI::App& app)
     cmd->callback([args] {
         checkOutputPath(args->output, {".vdb"}, {args->input, args->model, args->classes});
         Scene scene = Scene::load(args->input);
-        if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
         const StreamingForest forest = loadForest(args->model);
-        adoptModelClasses(scene, forest, args->input, args->model);
-        const SceneFrame frame = estimateSceneFrame(scene, upOption(args->up));
-        const VoxelOrientedPatch features(scene, frame, vopParamsFromLayout(forest.featureLayout()));
-        ForestPredictionStats stats;
-        const openvdb::Int64Grid::Ptr predictions = predictBand(scene, features, forest, &stats, temperedPrior(forest.classPrior(), args->priorPower));
-        scene.forestLabel = predictionLabels(*predictions, scene);
-        fmt::print("forest: {} voxels in {:.2f} s, {:.2f} M voxels per second (features included)\n", stats.voxels, stats.seconds,
-                   stats.voxelsPerSecond() * 1e-6);
-        args->params.method = args->method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
-        MeanFieldSolver solver(scene, args->params);
-        blendPredictions(scene, *predictions, args->gamma);
-        solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(scene.classes.size()), args->unaryWeight));
-        if (args->iterations > 0) {
-            ProgressBar bar("mean-field");
-            const ConvergenceStats s = solveToConvergence(solver, args->iterations, [&](int i, const MeanFieldStepStats& step) {
-                bar.update(size_t(i), size_t(args->iterations), fmt::format("{} labels changed", step.changedLabels));
-            });
-            bar.finish();
-            fmt::print("mean-field: {} after {} iterations, {:.1f} ms per iteration (median)\n", s.converged ? "converged" : "stopped",
-                       s.iterations, s.msPerIteration);
-        }
-        solver.writeLabels();
+        const PredictReport report = predictScene(scene, forest, *args);
+        fmt::print("forest: {} voxels in {:.2f} s, {:.2f} M voxels per second (features included)\n", report.forest.voxels,
+                   report.forest.seconds, report.forest.voxelsPerSecond() * 1e-6);
+        if (report.smoothed)
+            fmt::print("mean-field: {} after {} iterations, {:.1f} ms per iteration (median)\n",
+                       report.meanField.converged ? "converged" : "stopped", report.meanField.iterations, report.meanField.msPerIteration);
         scene.save(args->output);
         fmt::print("wrote {} (forest_label, label, label_q)\n", args->output);
     });

@@ -1,19 +1,28 @@
 #pragma once
-// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+// A one-line progress bar on stderr, drawn only when stderr is a terminal; or, given a
+// StepProgress, forwarded to it (batch shows a scan's steps on its own bar).
 #include <unistd.h>
 
 #include <cstdio>
+#include <functional>
 #include <string>
 
 namespace vdbpaint::cli {
 
+/// Progress of one step of a scan: the step's name ("fusing", "mean-field"), done of total, detail.
+using StepProgress = std::function<void(const std::string& step, size_t done, size_t total, const std::string& extra)>;
+
 class ProgressBar {
 public:
-    explicit ProgressBar(std::string label) : mLabel(std::move(label)), mEnabled(::isatty(2)) {}
+    explicit ProgressBar(std::string label, StepProgress forward = {})
+        : mLabel(std::move(label)), mForward(std::move(forward)), mEnabled(!mForward && ::isatty(2))
+    {
+    }
     ~ProgressBar() { finish(); }
 
     void update(size_t done, size_t total, const std::string& extra = {})
     {
+        if (mForward) mForward(mLabel, done, total, extra);
         if (!mEnabled || total == 0) return;
         constexpr int width = 30;
         const int filled = static_cast<int>(width * done / total);
@@ -39,6 +48,7 @@ public:
 
 private:
     std::string mLabel;
+    StepProgress mForward;
     bool mEnabled;
     bool mDrawn = false;
 };

@@ -63,6 +63,7 @@ int main(int argc, char** argv)
     vdbpaint::cli::addTrainCommand(app);
     vdbpaint::cli::addPredictCommand(app);
     vdbpaint::cli::addTrajectoryErrorCommand(app);
+    vdbpaint::cli::addBatchCommand(app);
     app.parse_complete_callback([&] {
         spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
         if (!maxMemory.empty()) vdbpaint::setMemoryBudget(vdbpaint::parseByteSize(maxMemory, "--max-memory"));

@@ -1,6 +1,7 @@
 #include "vdbpaint/learn/ForestFile.h"
 
 #include "vdbpaint/core/AtomicFile.h"
+#include "vdbpaint/core/Checksum.h"
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/MemoryBudget.h"
 
@@ -32,16 +33,6 @@ constexpr int32_t kMaxFeatureDimension = 1 << 16;
 constexpr uint32_t kMaxClassTableBytes = 1 << 20;
 /// The fewest bytes a tree takes in a file: state length, node count, a node, leaf count, a leaf.
 constexpr size_t kMinTreeBytes = 4 + 4 + 17 + 4 + 24;
-
-uint64_t fnv1a64(const char* data, size_t n)
-{
-    uint64_t h = 0xcbf29ce484222325ull;
-    for (size_t i = 0; i < n; ++i) {
-        h ^= uint8_t(data[i]);
-        h *= 0x100000001b3ull;
-    }
-    return h;
-}
 
 class Writer {
 public:
