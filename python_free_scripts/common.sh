@@ -8,8 +8,8 @@ BUILD_DIR="${VDBPAINT_BUILD_DIR:-$ROOT/build}"
 JOBS="${VDBPAINT_JOBS:-$(nproc)}"
 
 # What each part needs, from Debian bookworm: the library and CLI; the viewer (and rendering
-# tests under Xvfb); the tests (vdb_print: a second VDB reader; blender renders the DCC export),
-# benchmarks and plots.
+# tests under Xvfb); the tests (vdb_print: a second VDB reader; blender renders the DCC export;
+# slurm-wlm and munge run batch --slurm on a one-node cluster), benchmarks and plots.
 CLI_PACKAGES=(
   build-essential cmake pkg-config
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev
@@ -17,7 +17,7 @@ CLI_PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
 )
 VIEWER_PACKAGES=(libvtk9-dev libgl1-mesa-dri xvfb xauth)
-TEST_PACKAGES=(libgtest-dev libbenchmark-dev gnuplot-nox libopenvdb-tools blender)
+TEST_PACKAGES=(libgtest-dev libbenchmark-dev gnuplot-nox libopenvdb-tools blender slurm-wlm munge)
 
 # install_missing_packages [PACKAGE...]: installs those not yet installed (default: all of the above).
 install_missing_packages() {

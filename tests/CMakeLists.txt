@@ -40,3 +40,7 @@ gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 
 # Layering: the library's folders include only lower layers (the table is in the script).
 add_test(NAME layering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckLayering.cmake)
+
+# batch --slurm on a single-node Slurm cluster the script starts (slurm-wlm, munge; skips without them).
+add_test(NAME SlurmBatch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm-batch.sh $<TARGET_FILE:vdbpaint_cli>)
+set_tests_properties(SlurmBatch PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
