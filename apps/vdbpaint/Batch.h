@@ -36,13 +36,15 @@ struct BatchRun {
     Manifest manifest;
     std::filesystem::path outDir;
     uint64_t modelChecksum = 0;
-    std::shared_ptr<const StreamingForest> forest; ///< loaded only where scans run here
+    /// The forest, read when the first scan that is not done runs (a rerun of done scans skips it).
+    const StreamingForest& model() const;
 
     std::filesystem::path rowDir(size_t row) const { return outDir / manifest.rows[row].output; }
     /// The options that change a scan's outputs, as they enter its key.
     std::string optionsText() const;
     std::string key(size_t row) const { return scanKey(manifest.rows[row], modelChecksum, optionsText()); }
     bool exports(const std::string& what) const;
+    mutable std::shared_ptr<const StreamingForest> loadedForest; ///< model()'s, once read
 };
 
 /// Runs row @a row unless it is done (retrying up to --retry times), writing its outputs and

@@ -36,6 +36,12 @@ std::string BatchRun::optionsText() const
     return fmt::format("export={} iterations={}", fmt::join(sorted, ","), args.iterations);
 }
 
+const StreamingForest& BatchRun::model() const
+{
+    if (!loadedForest) loadedForest = std::make_shared<const StreamingForest>(loadForest(args.model));
+    return *loadedForest;
+}
+
 bool BatchRun::exports(const std::string& what) const
 {
     return std::find(args.exports.begin(), args.exports.end(), what) != args.exports.end();
@@ -74,14 +80,13 @@ std::unique_ptr<tbb::global_control> limitThreads(int threads)
 }
 
 /// The manifest and model of @a args (paths made absolute, for --row commands run elsewhere);
-/// reports the manifest's bad rows. @a loadModel: read the forest too (where scans run here).
-BatchRun openRun(BatchArgs args, bool loadModel)
+/// reports the manifest's bad rows.
+BatchRun openRun(BatchArgs args)
 {
     for (std::string* path : {&args.manifest, &args.model, &args.output}) *path = fs::absolute(*path).lexically_normal().string();
     BatchRun run{args, readManifest(args.manifest), args.output, 0, nullptr};
     prepareOutputFolder(run.outDir);
     run.modelChecksum = fileChecksum(args.model);
-    if (loadModel) run.forest = std::make_shared<const StreamingForest>(loadForest(args.model));
     for (const std::string& error : run.manifest.errors()) spdlog::error("{}", error);
     return run;
 }
@@ -208,8 +213,8 @@ void runInProcesses(const BatchRun& run, std::vector<ScanState>& states, size_t&
 
 void runBatch(const BatchArgs& args)
 {
-    if (args.slurm.submit) return submitToSlurm(openRun(args, true));
-    const BatchRun run = openRun(args, !args.gather);
+    if (args.slurm.submit) return submitToSlurm(openRun(args));
+    const BatchRun run = openRun(args);
     std::vector<ScanState> states = currentStates(run);
     size_t labelled = 0;
     if (args.gather) {

@@ -101,7 +101,7 @@ ScanRecord runScan(const BatchRun& run, const ManifestRow& row, const fs::path& 
     predict.input = row.input.string();
     predict.model = run.args.model;
     predict.iterations = run.args.iterations;
-    predictScene(scene, *run.forest, predict, progress);
+    predictScene(scene, run.model(), predict, progress);
     progress("writing", 0, 1, "");
     ScanRecord record;
     record.key = key;
