@@ -36,8 +36,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     try {
         std::istringstream in{std::string(fuzz::asText(data, size))};
         for (const Stroke& s : parseStrokes(in, "fuzz", classes(), fuzz::scratchDir())) {
-            if (s.kind == Stroke::Kind::Enclose) continue;
-            // formatStroke writes numbers that read back exactly (simulate-strokes relies on it).
+            // formatStroke writes numbers that read back exactly (simulate-strokes and the
+            // viewer's session log rely on it), enclose poses inline.
             std::istringstream line(formatStroke(s));
             const std::vector<Stroke> again = parseStrokes(line, "fuzz (formatStroke)", classes(), fuzz::scratchDir());
             if (again.size() != 1 || again[0].kind != s.kind || again[0].radius != s.radius || again[0].points != s.points)

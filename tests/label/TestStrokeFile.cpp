@@ -75,7 +75,7 @@ TEST(StrokeFile, EveryBadLineNamesFileLineAndProblem)
     writePose(tmp.path / "pose.txt", 0.0);
     const std::string poly = " 1 2 3 4 5 6";
     const std::vector<std::pair<std::string, std::string>> cases = {
-        {"smudge 1 0.05 1 2 3", "unknown stroke 'smudge' (known: paint, erase, enclose, solve)"},
+        {"smudge 1 0.05 1 2 3", "unknown stroke 'smudge' (known: paint, erase, enclose, solve;"},
         {"paint 1 0.05", "paint needs"},
         {"paint 1 0.05 1 2", "paint needs"},
         {"paint 1 0.05 1 2 3 4", "paint needs"},
@@ -159,9 +159,19 @@ TEST(StrokeFile, FormatRoundTripsExactly)
     EXPECT_EQ(back[1].radius, erase.radius);
     EXPECT_EQ(back[1].points, erase.points);
 
+    // An enclose line carries its pose inline.
     Stroke enclose;
     enclose.kind = Stroke::Kind::Enclose;
-    EXPECT_THROW(formatStroke(enclose), InputError);
+    enclose.classId = 1;
+    enclose.cameraToWorld = lookAt({0.1, -0.3, 2.0 / 3.0}, {1, 2, 3}, {0, 0, 1});
+    enclose.intrinsics = Intrinsics{500.5, 501.25, 319.5, 239.5, 640, 480};
+    enclose.polygon = {{1.5, 2}, {30, 2.25}, {30, 40}};
+    const std::vector<Stroke> again = parse(formatStroke(enclose) + "\n");
+    ASSERT_EQ(again.size(), 1u);
+    EXPECT_EQ(again[0].cameraToWorld.matrix(), enclose.cameraToWorld.matrix());
+    EXPECT_EQ(again[0].intrinsics.fy, 501.25);
+    EXPECT_EQ(again[0].intrinsics.height, 480);
+    EXPECT_EQ(again[0].polygon, enclose.polygon);
 }
 
 TEST(StrokeFile, SolveLinesParseAndFormatAndTakeNoArguments)
@@ -178,5 +188,107 @@ TEST(StrokeFile, SolveLinesParseAndFormatAndTakeNoArguments)
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("strokes.txt:2"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("solve takes no arguments"), std::string::npos) << e.what();
+    }
+}
+
+TEST(StrokeFile, SessionLogLinesParseWithTheirTimesAndFormatBackAsTheyWere)
+{
+    const std::string pose = "1,0,0,0.5,0,1,0,-0.25,0,0,1,-1";
+    const std::vector<std::string> lines = {
+        "open /data/scene.vdb",
+        "class 3 chair 10 20 30",
+        "drag " + pose + " 300,300,159.5,119.5 320x240 0.02 8.5",
+        "paint 3 0.05 0 0 0 0.1 0 0",
+        "erase 0.04 0.1 0 0",
+        "segments 3 4 7",
+        "labels 1 2 3 0 -4 5 6 3",
+        "undo",
+        "redo",
+        "mode train",
+        "enclose 2 " + pose + " 500,500,320,240 640x480 10 20 30 20 30 40",
+        "save /data/my out.vdb",
+        "quit",
+    };
+    std::string text = std::string(kSessionLogHeader) + "\n";
+    for (size_t i = 0; i < lines.size(); ++i) text += "@" + std::to_string(i) + ".5 " + lines[i] + "\n";
+    const std::vector<Stroke> strokes = parse(text);
+    ASSERT_EQ(strokes.size(), lines.size());
+    using K = Stroke::Kind;
+    const std::vector<K> kinds = {K::Open, K::AddClass, K::Drag, K::Paint, K::Erase, K::Segments, K::Labels,
+                                  K::Undo, K::Redo, K::Mode, K::Enclose, K::Save, K::Quit};
+    for (size_t i = 0; i < lines.size(); ++i) {
+        EXPECT_EQ(strokes[i].kind, kinds[i]) << lines[i];
+        EXPECT_EQ(strokes[i].time, double(i) + 0.5) << lines[i];
+        EXPECT_EQ(formatStroke(strokes[i]), lines[i]) << "formats back as it was written";
+    }
+    EXPECT_EQ(strokes[1].text, "chair");
+    EXPECT_EQ(strokes[2].intrinsics.width, 320);
+    EXPECT_EQ(strokes[2].farDepth, 8.5);
+    EXPECT_DOUBLE_EQ(strokes[2].cameraToWorld.translation().y(), -0.25);
+    EXPECT_EQ(strokes[5].segments, (std::vector<int32_t>{4, 7}));
+    ASSERT_EQ(strokes[6].labels.size(), 2u);
+    EXPECT_EQ(strokes[6].labels[1], (Stroke::VoxelLabel{{-4, 5, 6}, 3}));
+    EXPECT_EQ(strokes[11].text, "/data/my out.vdb");
+}
+
+TEST(StrokeFile, AClassLineLetsLaterLinesPaintItAndAddsItToTheTable)
+{
+    std::istringstream in("paint 1 0.05 0 0 0\nclass 9 lamp 1 2 3\npaint 9 0.05 0 0 0\n");
+    const StrokeLines lines = parseStrokeLines(in, "log", testClasses(), ".");
+    EXPECT_TRUE(lines.error.empty()) << lines.error;
+    ASSERT_EQ(lines.strokes.size(), 3u);
+    ASSERT_NE(lines.classes.find("lamp"), nullptr);
+    EXPECT_EQ(lines.classes.find("lamp")->id, 9);
+    std::istringstream before("paint 9 0.05 0 0 0\nclass 9 lamp 1 2 3\n");
+    EXPECT_NE(parseStrokeLines(before, "log", testClasses(), ".").error.find("log:1: class id 9 is not in the class table"), std::string::npos);
+}
+
+TEST(StrokeFile, AFileStopsAtItsFirstBadLineKeepingTheLinesBeforeIt)
+{
+    std::istringstream in("paint 1 0.05 0 0 0\nundo\nundo 3\npaint 1 0.05 1 1 1\n");
+    const StrokeLines lines = parseStrokeLines(in, "log", testClasses(), ".");
+    EXPECT_EQ(lines.strokes.size(), 2u);
+    EXPECT_EQ(lines.error, "log:3: undo takes no arguments");
+
+    // A session log's last line without its end of line was cut short by a crash; a strokes file's is not.
+    const std::string cut = "paint 1 0.05 0 0 0\npaint 1 0.05 1 1 1";
+    std::istringstream log(std::string(kSessionLogHeader) + "\n" + cut);
+    const StrokeLines logLines = parseStrokeLines(log, "log", testClasses(), ".");
+    EXPECT_EQ(logLines.strokes.size(), 1u);
+    EXPECT_NE(logLines.error.find("log:3: the line is incomplete"), std::string::npos) << logLines.error;
+    EXPECT_EQ(parse(cut).size(), 2u);
+}
+
+TEST(StrokeFile, EveryBadSessionLineNamesFileLineAndProblem)
+{
+    const std::string pose = "1,0,0,0,0,1,0,0,0,0,1,0";
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"@x undo", "time 'x' is not a finite number"},
+        {"@-1 undo", "time must not be negative"},
+        {"@1", "a time needs an event after it"},
+        {"drag " + pose + " 300,300,159.5,119.5 320x240 0.02", "drag needs"},
+        {"drag 1,0,0 300,300,159.5,119.5 320x240 0.02 8", "an inline pose has 12 comma-separated numbers"},
+        {"drag 1,0,0,0,0,1,0,0,0,0,2,0 300,300,159.5,119.5 320x240 0.02 8", "pose is not a rigid transform"},
+        {"drag " + pose + " 300,300,159.5,119.5 320x240 8 1", "0 <= near < far"},
+        {"segments 1", "segments needs"},
+        {"segments 1 0", "segment id 0 is out of range"},
+        {"segments 0 4", "class 0"},
+        {"labels 1 2 3", "labels needs"},
+        {"labels 1 2 3 42", "class id 42 is not in the class table"},
+        {"labels 1 2 99999999999 1", "voxel index"},
+        {"class 1 floor 1 2 3", "class 1 is 'wall' in the class table, not 'floor'"},
+        {"class 3 chair 1 2", "class needs"},
+        {"class 3 chair 1 2 256", "colour 256 is out of range"},
+        {"class 4 wall 1 2 3", "wall"},
+        {"redo now", "redo takes no arguments"},
+        {"mode", "mode needs one word"},
+        {"save", "save needs a file"},
+    };
+    for (const auto& [line, problem] : cases) {
+        std::istringstream in("paint 1 0.05 0 0 0\n" + line + "\n");
+        const StrokeLines lines = parseStrokeLines(in, "log", testClasses(), ".");
+        EXPECT_EQ(lines.error.rfind("log:2: ", 0), 0u) << line << " -> " << lines.error;
+        EXPECT_NE(lines.error.find(problem), std::string::npos) << line << " -> " << lines.error;
+        EXPECT_EQ(lines.strokes.size(), 1u) << line;
     }
 }

@@ -41,6 +41,22 @@ TEST(EventScript, ParsesEveryEvent)
     EXPECT_EQ(events[10].file, std::filesystem::path("/abs/pose.txt"));
 }
 
+TEST(EventScript, ReplayStepsAndSeeksParse)
+{
+    const auto events = parse("step\nstep -3\nseek 4\nseek end\n");
+    ASSERT_EQ(events.size(), 4u);
+    EXPECT_EQ(events[0].kind, ScriptEvent::Kind::Step);
+    EXPECT_EQ(events[0].value, 1.0);
+    EXPECT_EQ(events[1].value, -3.0);
+    EXPECT_EQ(events[2].kind, ScriptEvent::Kind::Seek);
+    EXPECT_EQ(events[2].value, 4.0);
+    EXPECT_EQ(events[3].value, -1.0) << "the end";
+    EXPECT_NE(errorOf("seek\n").find("ev.txt:1: 'seek' takes an event number or 'end'"), std::string::npos);
+    EXPECT_NE(errorOf("seek -2\n").find("'seek' needs a whole number >= 0 or 'end'"), std::string::npos);
+    EXPECT_NE(errorOf("step 1.5\n").find("'step' needs a whole number"), std::string::npos);
+    EXPECT_NE(errorOf("step 1 2\n").find("'step' takes at most one count"), std::string::npos);
+}
+
 TEST(EventScript, BadLinesNameTheFileAndLine)
 {
     EXPECT_NE(errorOf("class 1\npaint 10\n").find("ev.txt:2"), std::string::npos);

@@ -1,6 +1,7 @@
 #include "vdbpaint/label/Labeling.h"
 
 #include "vdbpaint/label/Enclose.h"
+#include "vdbpaint/label/StrokePlayer.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 
 #include <algorithm>
@@ -55,7 +56,7 @@ UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& s
     case Stroke::Kind::Paint: edit = paintUserLabels(scene, stroke.classId, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Erase: edit = eraseUserLabels(scene, stroke.radius, stroke.points, keep); break;
     case Stroke::Kind::Enclose: solver.addUnarySource(encloseUnary(scene, stroke)); break;
-    case Stroke::Kind::Solve: break; // a marker for replayStrokes
+    default: break; // a solve marker for replayStrokes; session-log lines are StrokePlayer's
     }
     noteUserLabelEdit(scene, solver, edit);
     return edit;
@@ -104,9 +105,11 @@ ReplayStats replayStrokes(Scene& scene, MeanFieldSolver& solver, const std::vect
                           const std::function<void(int, const MeanFieldStepStats&)>& onStep)
 {
     ReplayStats stats;
+    EditHistory history;
+    StrokePlayer player(scene, solver, history);
     for (const Stroke& s : strokes) {
         if (s.kind == Stroke::Kind::Solve) stats.solves.push_back(solveToConvergence(solver, maxIterations, onStep));
-        else stats.changedVoxels += applyStroke(scene, solver, s).changes.size();
+        else stats.changedVoxels += player.apply(s);
     }
     if (strokes.empty() || strokes.back().kind != Stroke::Kind::Solve)
         stats.solves.push_back(solveToConvergence(solver, maxIterations, onStep));

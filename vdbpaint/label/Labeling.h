@@ -18,7 +18,8 @@ namespace vdbpaint {
 /// is forgotten (MeanFieldSolver::forgetClasses) and re-grown from the user labels, so the result
 /// does not depend on the order of the strokes.
 /// @a keep (optional) limits paint and erase to the voxels it accepts (see paintUserLabels). A solve
-/// marker changes nothing (replayStrokes runs the solver there).
+/// marker changes nothing (replayStrokes runs the solver there), nor do the other lines of a
+/// session log (StrokePlayer applies them).
 UserLabelEdit applyStroke(Scene& scene, MeanFieldSolver& solver, const Stroke& stroke, const VoxelFilter& keep = {});
 /// Tells @a solver about @a edit, made to scene.userLabel by other means than a stroke (e.g.
 /// paintSegments): forgets what the classes that lost user labels spread (and, for a correction,
@@ -43,14 +44,16 @@ ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,
                                     const std::function<void(int, const MeanFieldStepStats&)>& onStep = {});
 
 struct ReplayStats {
-    size_t changedVoxels = 0;              ///< user-label voxels the paint and erase strokes changed
+    size_t changedVoxels = 0;              ///< user-label voxels the lines changed (each line's count, summed)
     std::vector<ConvergenceStats> solves;  ///< one per solve, in order
 };
 
-/// Applies @a strokes in order, solving to convergence (at most @a maxIterations steps, @a onStep
-/// as above) at each solve marker and after the last stroke unless the list ends with a marker:
-/// a list without markers (an empty one too) is solved once, at the end. What `vdbpaint label`
-/// does with a strokes file, so that a simulated session replays exactly.
+/// Applies @a strokes in order (StrokePlayer: a session log's drags, undo and redo too), solving to
+/// convergence (at most @a maxIterations steps, @a onStep as above) at each solve marker and after
+/// the last stroke unless the list ends with a marker: a list without markers (an empty one too)
+/// is solved once, at the end. What `vdbpaint label` does with a strokes file, so that a simulated
+/// session replays exactly, and with a viewer's session log, so that its user labels do.
+/// @throw InputError naming the line where StrokePlayer::apply does.
 ReplayStats replayStrokes(Scene& scene, MeanFieldSolver& solver, const std::vector<Stroke>& strokes, int maxIterations,
                           const std::function<void(int, const MeanFieldStepStats&)>& onStep = {});
 

@@ -47,7 +47,7 @@ cv::Vec3b segmentColour(int32_t id)
 
 SurfaceView::SurfaceView(const Scene& scene, const Intrinsics& camera, const Pose& cameraToWorld, int scale,
                          const RayCastOptions& options, bool link)
-    : mCamera(camera), mLow(scaled(camera, std::max(1, scale))), mPose(cameraToWorld), mScale(std::max(1, scale))
+    : mCamera(camera), mLow(scaled(camera, std::max(1, scale))), mPose(cameraToWorld), mRange(options), mScale(std::max(1, scale))
 {
     const RenderedView r = rayCast(scene, mLow, mPose, nullptr, options);
     mDepth = r.depth;

@@ -50,6 +50,7 @@ public:
     const Intrinsics& camera() const { return mCamera; }    ///< full resolution
     const Pose& cameraToWorld() const { return mPose; }
     int scale() const { return mScale; }
+    const RayCastOptions& range() const { return mRange; } ///< the depth range it was cast with
     /// Pixels that see the surface.
     size_t surfacePixels() const { return mSurfacePixels; }
 
@@ -81,6 +82,7 @@ public:
 private:
     Intrinsics mCamera, mLow; ///< full and ray-cast resolution
     Pose mPose;
+    RayCastOptions mRange;
     int mScale;
     size_t mSurfacePixels = 0;
     cv::Mat mDepth;  ///< CV_32FC1 at mLow, metres along the optical axis, 0 = no surface

@@ -28,6 +28,22 @@ double number(const std::string& word, const std::string& where)
     return v;
 }
 
+/// `step [<n>]` (default 1, negative: back) or `seek <k>|end` (end: -1).
+void parseReplayEvent(const std::string& keyword, const std::vector<std::string>& args, const std::string& where, ScriptEvent& e)
+{
+    const bool seek = keyword == "seek";
+    if (args.size() > 1 || (seek && args.empty()))
+        throw InputError(fmt::format("{}: '{}' takes {}", where, keyword, seek ? "an event number or 'end'" : "at most one count"));
+    e.kind = seek ? ScriptEvent::Kind::Seek : ScriptEvent::Kind::Step;
+    if (seek && args[0] == "end") {
+        e.value = -1.0;
+        return;
+    }
+    e.value = args.empty() ? 1.0 : number(args[0], where);
+    if (e.value != std::floor(e.value) || std::abs(e.value) > 1e9 || (seek && e.value < 0))
+        throw InputError(fmt::format("{}: '{}' needs a whole number{}", where, keyword, seek ? " >= 0 or 'end'" : ""));
+}
+
 } // namespace
 
 std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& source, const std::filesystem::path& baseDir)
@@ -101,9 +117,11 @@ std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& s
             const std::filesystem::path p(args[0]);
             e.file = p.is_absolute() ? p : baseDir / p;
         }
+        else if (keyword == "step" || keyword == "seek")
+            parseReplayEvent(keyword, args, where, e);
         else
             throw InputError(fmt::format("{}: unknown event '{}' (class, paint, erase, lasso, key, type, mode, radius, wait, "
-                                         "screenshot, camera)",
+                                         "screenshot, camera, step, seek)",
                                          where, keyword));
         events.push_back(std::move(e));
     }

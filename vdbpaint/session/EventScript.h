@@ -16,6 +16,8 @@
 /// - `wait <ms>`: keeps rendering for that long, so propagation and training run.
 /// - `screenshot <FILE.png>`: writes the window (relative paths: against the events file's folder).
 /// - `camera <pose-file>`: a 4x4 camera-to-world matrix (x right, y down, z forward).
+/// - `step [<n>]`, `seek <k>|end`: with `--replay`, @a n events on (negative: back; default 1),
+///   or to the state after event @a k (0: the start) or the last.
 
 #include <Eigen/Core>
 
@@ -27,12 +29,12 @@
 namespace vdbpaint {
 
 struct ScriptEvent {
-    enum class Kind { Class, Paint, Erase, Lasso, Key, Type, Mode, Radius, Wait, Screenshot, Camera };
+    enum class Kind { Class, Paint, Erase, Lasso, Key, Type, Mode, Radius, Wait, Screenshot, Camera, Step, Seek };
     Kind kind = Kind::Wait;
     int classId = 0;                      ///< Class
     std::vector<Eigen::Vector2d> pixels;  ///< Paint, Erase, Lasso
     std::string text;                     ///< Key (name), Type, Mode (name)
-    double value = 0.0;                   ///< Radius (metres), Wait (ms)
+    double value = 0.0;                   ///< Radius (metres), Wait (ms), Step (events), Seek (event; -1: the end)
     std::filesystem::path file;           ///< Screenshot, Camera (resolved against the file's folder)
     int line = 0;
     std::string source;                   ///< the script's file, for messages

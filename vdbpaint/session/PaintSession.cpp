@@ -20,6 +20,23 @@ bool ready(const std::future<T>& f)
 /// At most this many mean-field iterations settle Q when a session opens.
 constexpr int kSettleIterations = 200;
 
+/// The edit that turns the user labels @a now into @a target (null: no labels).
+UserLabelEdit labelDifference(const openvdb::Int32Grid* now, const openvdb::Int32Grid* target)
+{
+    const auto valueOf = [](const openvdb::Int32Grid* grid, const openvdb::Coord& ijk) {
+        return grid && grid->tree().isValueOn(ijk) ? grid->tree().getValue(ijk) : 0;
+    };
+    UserLabelEdit edit;
+    if (now)
+        for (auto it = now->cbeginValueOn(); it; ++it)
+            if (const int32_t after = valueOf(target, it.getCoord()); after != *it) edit.changes.push_back({it.getCoord(), *it, after});
+    if (target)
+        for (auto it = target->cbeginValueOn(); it; ++it)
+            if (*it != 0 && valueOf(now, it.getCoord()) == 0) edit.changes.push_back({it.getCoord(), 0, *it});
+    std::sort(edit.changes.begin(), edit.changes.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+    return edit;
+}
+
 double msSince(std::chrono::steady_clock::time_point start)
 {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -63,32 +80,46 @@ bool PaintSession::applyEdit(const std::function<UserLabelEdit(Scene&)>& edit, b
 
 bool PaintSession::record(UserLabelEdit edit, bool extendLast)
 {
-    if (edit.changes.empty()) return false;
-    if (extendLast && !mUndo.empty()) {
-        // Segments of one drag paint one class (or erase), so no voxel changes twice.
-        auto& last = mUndo.back().changes;
-        last.insert(last.end(), edit.changes.begin(), edit.changes.end());
-        std::stable_sort(last.begin(), last.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
-    }
-    else
-        mUndo.push_back(std::move(edit));
-    mRedo.clear();
+    if (!mHistory.record(std::move(edit), extendLast)) return false;
     mUnsaved = mLabelsChangedSinceSnapshot = true;
     return true;
 }
 
-bool PaintSession::undo() { return replayEdit(mUndo, mRedo, false); }
-
-bool PaintSession::redo() { return replayEdit(mRedo, mUndo, true); }
-
-bool PaintSession::replayEdit(std::vector<UserLabelEdit>& from, std::vector<UserLabelEdit>& to, bool forward)
+bool PaintSession::undo()
 {
-    if (from.empty()) return false;
-    (forward ? redoStroke : undoStroke)(mScene, *mSolver, from.back());
-    to.push_back(std::move(from.back()));
-    from.pop_back();
+    if (!mHistory.undo(mScene, *mSolver)) return false;
     mUnsaved = mLabelsChangedSinceSnapshot = true;
     return true;
+}
+
+bool PaintSession::redo()
+{
+    if (!mHistory.redo(mScene, *mSolver)) return false;
+    mUnsaved = mLabelsChangedSinceSnapshot = true;
+    return true;
+}
+
+size_t PaintSession::replay(const Stroke& line)
+{
+    ensureFresh();
+    if (!mPlayer) mPlayer = std::make_unique<StrokePlayer>(mScene, *mSolver, mHistory);
+    const size_t changed = mPlayer->apply(line);
+    if (changed > 0 || line.kind == Stroke::Kind::Enclose || line.kind == Stroke::Kind::AddClass)
+        mUnsaved = mLabelsChangedSinceSnapshot = true;
+    return changed;
+}
+
+void PaintSession::resetUserLabels(const openvdb::Int32Grid* labels, const ClassTable& classes)
+{
+    ensureFresh();
+    // As an edit, so that the solver forgets what the classes losing labels spread.
+    const UserLabelEdit edit = labelDifference(mScene.userLabel.get(), labels);
+    vdbpaint::redo(mScene, edit);
+    noteUserLabelEdit(mScene, *mSolver, edit);
+    mScene.classes = classes;
+    mHistory.clear();
+    mPlayer.reset();
+    mUnsaved = mLabelsChangedSinceSnapshot = true;
 }
 
 int PaintSession::addClass(const std::string& name)
@@ -304,7 +335,9 @@ void PaintSession::save(const std::filesystem::path& file, bool autosave)
     ensureFresh();
     mSolver->writeLabels();
     mScene.save(file);
-    if (!autosave) mUnsaved = false;
+    if (autosave) return;
+    mUnsaved = false;
+    mHistory.markSaved();
 }
 
 } // namespace vdbpaint

@@ -28,6 +28,7 @@
 /// (fusion) must call pauseWorkers() first.
 
 #include "vdbpaint/label/Labeling.h"
+#include "vdbpaint/label/StrokePlayer.h"
 #include "vdbpaint/learn/BackgroundTrainer.h"
 #include "vdbpaint/learn/ForestPrediction.h"
 #include "vdbpaint/learn/SceneFrame.h"
@@ -95,10 +96,21 @@ public:
     /// Enclose strokes are not undoable (their unary source stays); undo skips past them.
     bool undo();
     bool redo();
-    size_t undoCount() const { return mUndo.size(); }
-    size_t redoCount() const { return mRedo.size(); }
+    size_t undoCount() const { return mHistory.undoCount(); }
+    size_t redoCount() const { return mHistory.redoCount(); }
+    /// The undo steps, each saying whether it was recorded before the last save() (a session log
+    /// writes the undo of such a step as the labels it restores).
+    const EditHistory& history() const { return mHistory; }
     /// Adds a class named @a name (ClassTable::add); returns its id.
     int addClass(const std::string& name);
+
+    /// Applies a line of a session log or strokes file (StrokePlayer): what recovering a session
+    /// and replaying one do. Returns the user-label voxels it changed.
+    /// @throw InputError naming the line (StrokePlayer::apply).
+    size_t replay(const Stroke& line);
+    /// Sets the user labels to @a labels (null: none) and the class table to @a classes, and
+    /// forgets the undo history: a replay seeking back starts again from the volume it opened.
+    void resetUserLabels(const openvdb::Int32Grid* labels, const ClassTable& classes);
 
     /// Switches mode; returns a line for the user (e.g. why predict cannot start yet).
     std::string setMode(SessionMode mode);
@@ -134,14 +146,13 @@ public:
     /// Whether strokes were made since the last save().
     bool unsaved() const { return mUnsaved; }
     /// Writes the scene with its current labels (label = MPM of Q, user_label, label_q,
-    /// forest_label) to @a file atomically (Scene::save). Clears unsaved() unless @a autosave.
+    /// forest_label) to @a file atomically (Scene::save). Unless @a autosave, clears unsaved() and
+    /// marks the undo steps saved (EditHistory::markSaved).
     void save(const std::filesystem::path& file, bool autosave = false);
 
 private:
     /// Records @a edit for undo (joined to the last one with @a extendLast); false when it is empty.
     bool record(UserLabelEdit edit, bool extendLast);
-    /// Moves the last edit of @a from to @a to, redoing it (@a forward) or undoing it.
-    bool replayEdit(std::vector<UserLabelEdit>& from, std::vector<UserLabelEdit>& to, bool forward);
     void startTraining();
     void pollTraining(TickReport& report);
     void pollPrediction(TickReport& report);
@@ -150,7 +161,8 @@ private:
     Scene mScene;
     SessionParams mParams;
     std::unique_ptr<MeanFieldSolver> mSolver;
-    std::vector<UserLabelEdit> mUndo, mRedo;
+    EditHistory mHistory;
+    std::unique_ptr<StrokePlayer> mPlayer; ///< replay(): made at its first line
     SessionMode mMode = SessionMode::Annotate;
     bool mUnsaved = false;
     bool mPaused = false;
