@@ -75,7 +75,10 @@ void addLabelCommand(CLI::App& app)
         "label", "Apply paint/erase/enclose strokes and propagate them with mean-field (writes user_label, label, label_q)");
     cmd->add_option("SCENE", args->input, "Scene volume from fuse or import")->required();
     cmd->add_option("--classes", args->classes, "Class table file (id name [r g b] per line); default: the scene's own");
-    cmd->add_option("--strokes", args->strokes, "Strokes file (paint/erase/enclose lines; solve lines run mean-field there)")->required();
+    cmd->add_option("--strokes", args->strokes,
+                    "Strokes file (paint/erase/enclose lines; solve lines run mean-field there) or a viewer's session log "
+                    "(<volume>.session, replayed from the volume it opened: its drags, undo and redo)")
+        ->required();
     cmd->add_option("-o,--output", args->output, "Output volume")->required();
     cmd->add_option("--iterations", args->iterations, "At most this many mean-field iterations")
         ->check(positive())
@@ -85,9 +88,12 @@ void addLabelCommand(CLI::App& app)
         checkOutputPath(args->output, {".vdb"}, {args->input, args->classes, args->strokes});
         Scene scene = Scene::load(args->input);
         if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
-        if (scene.classes.size() < 2)
+        // A viewer's session log may add the classes it paints.
+        StrokeLines lines = readStrokeLines(args->strokes, scene.classes);
+        if (lines.classes.size() < 2)
             throw InputError(fmt::format("{}: the scene has no classes; give --classes FILE", args->input));
-        const std::vector<Stroke> strokes = readStrokeFile(args->strokes, scene.classes);
+        if (!lines.error.empty()) throw InputError(lines.error);
+        const std::vector<Stroke>& strokes = lines.strokes;
         args->params.method = args->method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
         MeanFieldSolver solver(scene, args->params);
         spdlog::info("{} strokes; {} band voxels, {} stencil offsets", strokes.size(), solver.bandVoxelCount(), solver.stencilSize());

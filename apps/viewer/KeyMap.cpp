@@ -57,7 +57,7 @@ const std::vector<KeyBinding>& Viewer::keyMap()
          [](Viewer& v, const KeyEvent& k) { v.wheel(k.keysym == "bracketleft" ? -1 : 1); }},
         {false, {"a", "t", "p"}, "a  t  p", "annotate, train, predict",
          [](Viewer& v, const KeyEvent& k) {
-             v.message(v.mSession->setMode(k.keysym == "a" ? SessionMode::Annotate : k.keysym == "t" ? SessionMode::Train : SessionMode::Predict));
+             v.setMode(k.keysym == "a" ? SessionMode::Annotate : k.keysym == "t" ? SessionMode::Train : SessionMode::Predict);
          }},
         {false, {"c"}, "c", "colour / labels / labels over colour", [](Viewer& v, const KeyEvent&) { v.cycleDisplay(); }},
         {false, {"h"}, "h", "hide/show the current class",
@@ -74,19 +74,25 @@ const std::vector<KeyBinding>& Viewer::keyMap()
          [](Viewer& v, const KeyEvent&) { v.nextSuggestion(); }},
         {false, {"m"}, "m", "segments view on/off (surface segments in colour)", [](Viewer& v, const KeyEvent&) { v.toggleSegmentsView(); }},
         {false, {"b"}, "b", "snap brush on/off (paints whole segments)", [](Viewer& v, const KeyEvent&) { v.toggleSnapBrush(); }},
-        {true, {"n"}, "ctrl+n", "new class (type its name, Return)", [](Viewer& v, const KeyEvent&) { v.mTyping = std::string(); }},
-        {true, {"z", "y"}, "ctrl+z  ctrl+y", "undo, redo",
-         [](Viewer& v, const KeyEvent& k) {
-             if (k.keysym == "z") v.message(v.mSession->undo() ? "undone" : "nothing to undo");
-             else v.message(v.mSession->redo() ? "redone" : "nothing to redo");
-             v.labelsChanged();
+        {true, {"n"}, "ctrl+n", "new class (type its name, Return)",
+         [](Viewer& v, const KeyEvent&) {
+             if (v.mReplay) v.message("replay: the classes are the session log's");
+             else v.mTyping = std::string();
          }},
+        {true, {"z", "y"}, "ctrl+z  ctrl+y", "undo, redo", [](Viewer& v, const KeyEvent& k) { v.undoOrRedo(k.keysym == "y"); }},
         {true, {"s"}, "ctrl+s", "save", [](Viewer& v, const KeyEvent&) { v.save(false); }},
         {true, {"e"}, "ctrl+e", "export for Houdini/Blender", [](Viewer& v, const KeyEvent&) { v.exportDcc(); }},
-        {false, {"space"}, "space", "play/pause the sequence",
+        {false, {"space"}, "space", "play/pause the sequence or the replay",
          [](Viewer& v, const KeyEvent&) {
              if (v.mSequence) v.mPlaying = !v.mPlaying;
+             if (v.mReplay) v.toggleReplayPlaying();
          }},
+        {false, {"Left", "Right"}, "Left  Right", "replay: previous, next event",
+         [](Viewer& v, const KeyEvent& k) { v.stepReplay(k.keysym == "Left" ? -1 : 1); }},
+        {false, {"Home", "End"}, "Home  End", "replay: the start, the end",
+         [](Viewer& v, const KeyEvent& k) { v.seekReplay(k.keysym == "Home" || !v.mReplay ? 0 : v.mReplay->eventCount()); }},
+        {false, {"less", "greater", "comma", "period"}, "<  >", "replay: slower, faster",
+         [](Viewer& v, const KeyEvent& k) { v.changeReplaySpeed(k.keysym == "less" || k.keysym == "comma" ? 0.5 : 2.0); }},
         {false, {"n"}, "n", "step a frame of the sequence",
          [](Viewer& v, const KeyEvent&) {
              if (v.mSequence) v.stepSequence();
@@ -122,6 +128,7 @@ void Viewer::typeClassName(const std::string& keysym, char character)
     if (keysym == "Return" || keysym == "KP_Enter") {
         try {
             selectClass(mSession->addClass(*mTyping));
+            logClassAdded(mClass);
             message(fmt::format("new class {} '{}'", mClass, *mTyping));
         }
         catch (const InputError& e) {

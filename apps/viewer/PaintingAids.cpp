@@ -124,7 +124,7 @@ void Viewer::toggleSnapBrush()
     message("snap brush on: a dab paints the whole surface segments it touches" + (made ? "; " + mMessage : std::string()));
 }
 
-bool Viewer::snapPaint(const Stroke& stroke)
+bool Viewer::snapPaint(const Stroke& stroke, bool join)
 {
     // The segments are those of when the brush was turned on: making them again while a
     // sequence fuses would cost seconds a dab.
@@ -134,7 +134,13 @@ bool Viewer::snapPaint(const Stroke& stroke)
     ids.erase(std::remove_if(ids.begin(), ids.end(), [&](int32_t id) { return mDrag.snapped.count(id) > 0; }), ids.end());
     if (ids.empty()) return false;
     mDrag.snapped.insert(ids.begin(), ids.end());
-    return mSession->applyEdit([&](Scene& s) { return paintSegments(s, stroke.classId, ids); }, mDrag.recorded);
+    if (!mSession->applyEdit([&](Scene& s) { return paintSegments(s, stroke.classId, ids); }, join)) return false;
+    Stroke line;
+    line.kind = Stroke::Kind::Segments;
+    line.classId = stroke.classId;
+    line.segments = ids;
+    logBrush(line);
+    return true;
 }
 
 } // namespace vdbpaint::viewer

@@ -22,6 +22,7 @@ int Viewer::runScript(const std::vector<ScriptEvent>& events)
         if (mQuit) break; // the user quit (q, then y or n at the unsaved-strokes prompt)
     }
     if (!mQuit && mSaveAtExit) save(false);
+    endSessionLog();
     reportFailedSave();
     reportStrictStop();
     return 0;
@@ -46,11 +47,18 @@ void Viewer::runEvent(const ScriptEvent& e)
     }
     case Kind::Key: scriptKey(e); break;
     case Kind::Type: scriptType(e); break;
-    case Kind::Mode: message(mSession->setMode(parseMode(e.text))); break;
+    case Kind::Mode: setMode(parseMode(e.text)); break;
     case Kind::Radius: mBrushRadius = e.value; break;
     case Kind::Wait: scriptWait(e.value); break;
     case Kind::Screenshot: screenshot(e.file); break;
     case Kind::Camera: setCameraPose(readPoseFile(e.file), mOptions.verticalFovDegrees); break;
+    case Kind::Step:
+    case Kind::Seek:
+        if (!mReplay) throw InputError(fmt::format("{}:{}: '{}' needs --replay", e.source, e.line, e.kind == Kind::Step ? "step" : "seek"));
+        if (e.kind == Kind::Step) stepReplay(int(e.value));
+        else seekReplay(e.value < 0 ? mReplay->eventCount() : size_t(e.value));
+        frame();
+        break;
     }
 }
 

@@ -70,10 +70,15 @@ void Viewer::buildScene()
                      msSince(start) * 1e-3);
     }
     Scene& scene = mSession->scene();
-    if (scene.classes.size() < 2) scene.classes.add("object"); // something to paint until Ctrl+N adds more
+    const bool noClasses = scene.classes.size() < 2;
+    if (noClasses) scene.classes.add("object"); // something to paint until Ctrl+N adds more
     mClass = scene.classes.classes()[1].id;
-    warnOfNewerAutosave();
     updateBounds();
+    bool recovered = false;
+    if (!mOptions.replay.empty()) openReplay();
+    else if (!mSequence) recovered = openSessionLog();
+    if (noClasses) logClassAdded(mClass);
+    if (!recovered) warnOfNewerAutosave(); // after a recovery from the log it is older news
     if (mSequence) stepSequence();
 }
 
@@ -178,7 +183,12 @@ bool Viewer::save(bool autosave)
     }
     message(fmt::format("{} {}", autosave ? "autosaved" : "saved", target.string()));
     mLastAutosave = Clock::now();
-    if (!autosave) savePoses();
+    if (autosave) return true;
+    savePoses();
+    Stroke saved;
+    saved.kind = Stroke::Kind::Save;
+    saved.text = std::filesystem::absolute(target).string();
+    logEvent(saved);
     return true;
 }
 
@@ -236,7 +246,8 @@ void Viewer::exportDcc()
 
 void Viewer::requestQuit()
 {
-    if (mSession->unsaved()) mQuitAsked = true;
+    // A replay's labels are the log's: quitting loses nothing.
+    if (mSession->unsaved() && !mReplay) mQuitAsked = true;
     else {
         mQuit = true;
         if (mInteractor) mInteractor->TerminateApp();
@@ -247,7 +258,9 @@ void Viewer::requestQuit()
 
 void Viewer::beginDrag(int x, int y, bool erase)
 {
+    if (mReplay) return seekReplayAt(x, y); // the replay's labels are the log's: no painting
     mDrag = Drag{};
+    mDragLogged = false;
     mDrag.active = true;
     mDrag.erase = erase;
     mDrag.lasso = mLassoTool && !erase;
@@ -260,6 +273,7 @@ void Viewer::beginDrag(int x, int y, bool erase)
 
 void Viewer::dragTo(int x, int y)
 {
+    if (mReplay) return seekReplayAt(x, y);
     if (mDrag.lasso) {
         mDrag.polygon.push_back(imagePixel(x, y));
         updateLasso();
@@ -284,8 +298,11 @@ void Viewer::paintSegment(int x, int y)
     stroke.points.push_back(*hit);
     mDrag.last = hit;
     try {
-        const bool changed = mSnapBrush && !mDrag.erase ? snapPaint(stroke)
-                                                        : mSession->applyStroke(stroke, mView->visibleVoxels(mSession->scene()), mDrag.recorded);
+        // A drag is one undo step, in the session log too: a new drag line there starts another.
+        const bool join = mDrag.recorded && continuesLoggedDrag();
+        bool changed = false;
+        if (mSnapBrush && !mDrag.erase) changed = snapPaint(stroke, join);
+        else if ((changed = mSession->applyStroke(stroke, mView->visibleVoxels(mSession->scene()), join))) logBrush(stroke);
         if (changed) {
             mDrag.recorded = true;
             if (!mStrokeTime) mStrokeTime = Clock::now();
@@ -308,6 +325,7 @@ void Viewer::endDrag()
         stroke.polygon = mDrag.polygon;
         try {
             mSession->applyStroke(stroke);
+            logEvent(stroke);
             mStrokeTime = Clock::now();
             labelsChanged();
             message(fmt::format("enclosed: class {} from the colours inside the lasso", mClass));
@@ -334,6 +352,15 @@ void Viewer::wheel(int steps)
     message(fmt::format("brush radius {:.1f} cm", 100.0 * mBrushRadius));
 }
 
+void Viewer::setMode(SessionMode mode)
+{
+    message(mSession->setMode(mode));
+    Stroke line;
+    line.kind = Stroke::Kind::Mode;
+    line.text = modeName(mode);
+    logEvent(line);
+}
+
 void Viewer::selectClass(int id)
 {
     if (!mSession->scene().classes.contains(id) || id == 0) {
@@ -349,6 +376,7 @@ void Viewer::frame()
 {
     if (mQuit) return;
     if (mPlaying) stepSequence();
+    if (mReplayPlaying) playReplay();
     takeSuggestions();
     // While the camera moves, rendering has the machine; while the user paints, mean-field works
     // around the brush.
@@ -358,10 +386,11 @@ void Viewer::frame()
     if (mLastTick.topologyChanged && mView) mView->relink(mSession->scene());
     if (mLastTick.topologyChanged) labelsChanged(); // a prediction arrived, or the solver re-read the volume
     if (mLastTick.qChanged) mImageStale = true;
-    if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes) save(true);
+    if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && !mReplay && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes)
+        save(true);
     // An idle window is not redrawn: llvmpipe would spend a core on it.
     const bool refining = mPendingView.valid() || (mView && mView->scale() > 1);
-    if (mImageStale || mViewStale || mTextDirty || mLastTick.steps > 0 || refining || mPlaying || mDrag.active) render();
+    if (mImageStale || mViewStale || mTextDirty || mLastTick.steps > 0 || refining || mPlaying || mReplayPlaying || mDrag.active) render();
 }
 
 int Viewer::runInteractive()
@@ -370,6 +399,7 @@ int Viewer::runInteractive()
     mInteractor->CreateRepeatingTimer(10);
     render();
     mInteractor->Start();
+    endSessionLog();
     reportFailedSave();
     reportStrictStop();
     return 0;

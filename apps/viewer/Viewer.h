@@ -8,7 +8,8 @@
 // The class's parts live in one file each: Viewer.cpp (the session: opening, painting, saving,
 // the main loop), ViewerWindow.cpp (the window, the camera and the drawing), KeyMap.cpp (the keys),
 // ScriptPlayer.cpp (scripted events), PaintingAids.cpp (paint suggestions, the segments view, the
-// snap brush); SequencePlayer fuses a sequence while it plays.
+// snap brush), SessionTimeline.cpp (the session log, recovery after a crash, --replay and its
+// timeline); SequencePlayer fuses a sequence while it plays.
 #include "viewer/KeyMap.h"
 #include "viewer/SequencePlayer.h"
 
@@ -18,6 +19,8 @@
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/EventScript.h"
 #include "vdbpaint/session/PaintSession.h"
+#include "vdbpaint/session/SessionLog.h"
+#include "vdbpaint/session/SessionReplay.h"
 #include "vdbpaint/track/FrameTracker.h"
 
 #include <vtkSmartPointer.h>
@@ -67,6 +70,7 @@ struct ViewerOptions {
     TrackingParams tracking;
     bool strict = false;              ///< the replay stops at the first frame that cannot be fused
     std::string posesOut;             ///< each save writes the fused frames' poses there (TUM; DIR/: 7-Scenes)
+    std::filesystem::path replay;     ///< a session log to play back on the volume (--replay)
 };
 
 /// Figures a scripted run reports (and the status line shows).
@@ -135,6 +139,8 @@ private:
     void exportDcc();
     void message(const std::string& text);
     void selectClass(int id);
+    void setMode(SessionMode mode);
+    void undoOrRedo(bool redo);
     /// The labels changed (a stroke, undo, redo, a prediction, fusion): the suggestions are stale.
     void labelsChanged();
 
@@ -151,8 +157,36 @@ private:
     /// Makes scene.segment (default SegmentationParams) when it is missing or stale; false, with
     /// a message, when it cannot.
     bool ensureSegments();
-    /// A snap-brush dab: paints the segments under @a stroke whole; whether anything changed.
-    bool snapPaint(const Stroke& stroke);
+    /// A snap-brush dab: paints the segments under @a stroke whole (@a join: into the drag's undo
+    /// step); whether anything changed.
+    bool snapPaint(const Stroke& stroke, bool join);
+
+    // The session log, recovery and replay (SessionTimeline.cpp).
+    /// Replays what the volume's session log holds since its last save (a crash), then logs on;
+    /// whether it recovered anything.
+    bool openSessionLog();
+    /// Replays @a lines of the session log on the session; the number applied.
+    size_t recover(const std::vector<Stroke>& lines);
+    /// Appends @a line to the session log; any line but a brush line ends the logged drag.
+    void logEvent(const Stroke& line);
+    /// Appends a paint, erase or segments line, after a drag line when the drag's view is new.
+    void logBrush(const Stroke& line);
+    /// Whether the next brush line of the drag joins the logged drag (same view, nothing between).
+    bool continuesLoggedDrag() const;
+    void logClassAdded(int id);
+    /// The session ended as it should (no failed save): a quit line, nothing to recover.
+    void endSessionLog();
+    void openReplay();
+    void stepReplay(int events);
+    void seekReplay(size_t event);
+    /// A click or drag at display pixel (@a x, @a y) on the timeline seeks there.
+    void seekReplayAt(int x, int y);
+    void playReplay(); ///< in each frame while playing
+    void toggleReplayPlaying();
+    void changeReplaySpeed(double factor);
+    std::string replayStatus() const;
+    void buildTimeline();
+    void updateTimeline();
 
     // The keys (KeyMap.cpp).
     static const std::vector<KeyBinding>& keyMap();
@@ -250,6 +284,16 @@ private:
     bool mPlaying = false, mFollow = true;
     std::optional<std::string> mStrictStop; ///< "file: reason" of the frame where --strict stopped the replay
 
+    // The session log and --replay.
+    std::unique_ptr<SessionLog> mLog;    ///< null with a sequence, a replay, or a log that cannot be written
+    bool mDragLogged = false;            ///< the current drag's lines follow the last drag line logged
+    std::string mLoggedDrag;             ///< that drag line (its camera)
+    bool mLogFailureShown = false;
+    std::unique_ptr<SessionReplay> mReplay;
+    bool mReplayPlaying = false;
+    double mReplaySpeed = 1.0;
+    Clock::time_point mReplayTick;
+
     // VTK.
     vtkSmartPointer<vtkRenderWindow> mWindow;
     vtkSmartPointer<vtkRenderWindowInteractor> mInteractor;
@@ -258,6 +302,8 @@ private:
     vtkSmartPointer<vtkActor2D> mImageActor, mInsetActor;
     vtkSmartPointer<vtkPolyData> mRing, mFrustum, mLasso, mSpots, mCurrentSpot;
     vtkSmartPointer<vtkActor2D> mLassoActor;
+    vtkSmartPointer<vtkPolyData> mTimeline;   ///< --replay: the events' ticks and the clock's marker
+    vtkSmartPointer<vtkActor2D> mTimelineActor;
     vtkSmartPointer<vtkActor> mRingActor, mFrustumActor, mSpotsActor, mCurrentSpotActor;
     vtkSmartPointer<vtkTextActor> mStatus, mHelp;
     std::vector<vtkSmartPointer<vtkTextActor>> mLegend;

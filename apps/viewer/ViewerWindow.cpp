@@ -136,6 +136,7 @@ void Viewer::buildWindow()
     mWindow->AddRenderer(mOverlay);
     buildImageLayers();
     buildLineActors();
+    if (mReplay) buildTimeline();
     buildText();
     connectInteractor();
 }
@@ -415,6 +416,7 @@ void Viewer::beforeRender()
         if (mView->scale() > 1 && !mPendingView.valid()) startPendingView(k);
     }
     if (mImageStale) updateImage();
+    if (mReplay) updateTimeline();
     mOverlay->GetActiveCamera()->SetClippingRange(0.02, 200.0);
     mStatus->SetPosition(10, size[1] - 10);
     mHelp->SetPosition(size[0] / 2 - 260, size[1] / 2);
@@ -595,6 +597,7 @@ std::string Viewer::statusLines() const
     if (mSequence)
         status += fmt::format("\nframe {}/{} {} (space, n, f: follow {})\n{}", mSequence->framesPlayed(), mSequence->frameCount(),
                               mPlaying ? "playing" : "paused", mFollow ? "on" : "off", trackingStatus());
+    if (mReplay) status += "\n" + replayStatus();
     return status + (mSession->unsaved() ? "\n* unsaved strokes (ctrl+s saves)" : "\nsaved");
 }
 

@@ -23,7 +23,7 @@ namespace {
 /// The command line as CLI11 fills it; toOptions() checks and converts it.
 struct Args {
     viewer::ViewerOptions options;
-    std::string scene, save, classes, events, size = "1024x768", up;
+    std::string scene, save, classes, events, replay, size = "1024x768", up;
     cli::SequenceArgs seq;
     cli::TrackingArgs tracking;
 };
@@ -39,6 +39,9 @@ void describe(CLI::App& app)
                "  class <id> | paint x y [x y ...] | erase x y [...] | lasso x y x y x y [...]\n"
                "  key <name> (e.g. space, n, bracketright, ctrl+z, shift+3) | type <text> | mode annotate|train|predict\n"
                "  radius <metres> | wait <ms> | screenshot <file.png> | camera <4x4 camera-to-world pose file>\n"
+               "  step [n] | seek <k>|end (with --replay: n events on or back, the state after event k)\n"
+               "Every edit on a volume is logged as it happens to <volume>.session; reopening the volume after a crash\n"
+               "replays what was not saved.\n"
                "A scripted run prints the status lines at each screenshot, then the median frame time while painting and\n"
                "the stroke-to-propagation latency.\n"
                "Example: xvfb-run -a vdbpaint-viewer scene.vdb --events session.txt --save painted.vdb");
@@ -53,6 +56,8 @@ void addOptions(CLI::App& app, Args& a)
                                      "with --events, the volume written when the script ends");
     app.add_option("--events", a.events, "Replay the user input of this file (format below), then exit; renders off-screen "
                                          "but still needs a display: use xvfb-run -a");
+    app.add_option("--replay", a.replay, "Play this session log (<volume>.session) or strokes file back on the volume, event "
+                                         "by event: space plays, Left/Right step, Home/End, < > speed, a click on the timeline seeks");
     app.add_option("--size", a.size, "Window size WxH, pixels")->capture_default_str();
     app.add_option("--fov", o.verticalFovDegrees, "Vertical field of view, degrees")->check(cli::between(5.0, 150.0))->capture_default_str();
     app.add_option("--autosave-minutes", o.autosaveMinutes, "Autosave unsaved strokes to <save>.autosave.vdb this often (0: never)")
@@ -110,8 +115,10 @@ viewer::ViewerOptions toOptions(const Args& a)
     // Saving over the volume opened is what Ctrl+S does by default; over the class table or the
     // script, never. Its folder may still be made while the viewer runs: a failed save keeps the
     // strokes beside the volume.
-    if (!a.save.empty()) checkOutputKind(a.save, {".vdb"}, {a.classes, a.events});
+    if (!a.save.empty()) checkOutputKind(a.save, {".vdb"}, {a.classes, a.events, a.replay});
+    if (!a.replay.empty() && a.scene.empty()) throw InputError("--replay plays a session back on a volume: give the volume, not --sequence");
     options.scene = a.scene;
+    options.replay = a.replay;
     options.save = a.save;
     options.classes = a.classes;
     if (!a.up.empty()) options.session.up = parseUpVector(a.up);

@@ -1,7 +1,6 @@
 // vdbpaint-viewer driven by scripted events under Xvfb: what a paint at a pixel labels, what the
 // screenshots show, what --save writes.
 #include "ViewerRunner.h"
-#include "../session/SessionFixtures.h"
 
 #include <gtest/gtest.h>
 
@@ -15,13 +14,6 @@ using namespace vdbpaint::test;
 
 namespace {
 
-void writePose(const std::filesystem::path& file, const Pose& pose)
-{
-    std::ofstream out(file);
-    const Eigen::Matrix4d m = pose.matrix();
-    for (int r = 0; r < 4; ++r) out << m(r, 0) << ' ' << m(r, 1) << ' ' << m(r, 2) << ' ' << m(r, 3) << '\n';
-}
-
 /// Pixels of @a image whose colour is far from grey (a class colour, not the unlabelled grey).
 int colouredPixels(const cv::Mat& bgr)
 {
@@ -32,16 +24,6 @@ int colouredPixels(const cv::Mat& bgr)
             n += std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]}) > 60;
         }
     return n;
-}
-
-/// Saves the slab as slab.vdb in @a dir, then runs a 320x240 viewer on it with @a events (after a
-/// camera event that faces the slab's front face) and @a args.
-CliResult runOnSlab(const std::filesystem::path& dir, const std::string& events, const std::string& args = "")
-{
-    slabScene().save(dir / "slab.vdb");
-    writePose(dir / "front.pose", slabPose());
-    writeText(dir / "events.txt", "camera front.pose\n" + events);
-    return runViewer(dir, "slab.vdb --size 320x240 --events events.txt " + args);
 }
 
 } // namespace
