@@ -597,7 +597,7 @@ std::string Viewer::statusLines() const
     if (mSequence)
         status += fmt::format("\nframe {}/{} {} (space, n, f: follow {})\n{}", mSequence->framesPlayed(), mSequence->frameCount(),
                               mPlaying ? "playing" : "paused", mFollow ? "on" : "off", trackingStatus());
-    if (mReplay) status += "\n" + replayStatus();
+    if (mReplay) return status + "\n" + replayStatus() + "\nctrl+s saves the labels replayed so far";
     return status + (mSession->unsaved() ? "\n* unsaved strokes (ctrl+s saves)" : "\nsaved");
 }
 
