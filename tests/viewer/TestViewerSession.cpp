@@ -77,6 +77,16 @@ size_t eventStart(const std::string& log, size_t k)
     return number + 1;
 }
 
+/// Kills the viewer whose pid @a file holds when the test ends early (a failed assertion).
+struct KillOnExit {
+    fs::path file;
+    ~KillOnExit()
+    {
+        const std::string pid = readText(file);
+        if (!pid.empty()) ::kill(std::stoi(pid), SIGKILL);
+    }
+};
+
 } // namespace
 
 TEST(ViewerSession, LabelOnTheLogOfAScriptedSessionGivesTheViewersUserLabelsVoxelForVoxel)
@@ -106,6 +116,7 @@ TEST(ViewerSession, AViewerKilledMidSessionRecoversEveryStrokeLoggedWhenTheVolum
     writeText(dir.path / "events.txt", std::string("camera front.pose\n") + kSession + "class 1\npaint 150 60 170 60\nwait 60000\n");
     // The viewer's own pid (sh execs it), to kill it and not xvfb-run.
     writeText(dir.path / "viewer.sh", "echo $$ >viewer.pid\nexec " + quote(viewerPath()) + " slab.vdb --size 320x240 --events events.txt\n");
+    const KillOnExit guard{dir.path / "viewer.pid"};
     ASSERT_EQ(run("cd " + quote(dir.path) + " && (xvfb-run -a sh viewer.sh >killed.out 2>&1 &)"), 0);
     const fs::path log = dir.path / "slab.vdb.session";
     const auto start = std::chrono::steady_clock::now();
