@@ -37,10 +37,10 @@ UserLabels userLabels(const fs::path& volume)
     return out;
 }
 
-/// `vdbpaint label slab.vdb --strokes LOG`'s user labels.
-UserLabels labelled(const fs::path& dir, const std::string& log)
+/// `vdbpaint label VOLUME --strokes LOG`'s user labels.
+UserLabels labelled(const fs::path& dir, const std::string& log, const std::string& volume = "slab.vdb")
 {
-    const CliResult r = runCli(dir, "label slab.vdb --strokes " + log + " -o " + log + ".vdb");
+    const CliResult r = runCli(dir, "label " + volume + " --strokes " + log + " -o " + log + ".vdb");
     EXPECT_EQ(r.rc, 0) << r.all();
     return userLabels(dir / (log + ".vdb"));
 }
@@ -92,10 +92,12 @@ struct KillOnExit {
 TEST(ViewerSession, LabelOnTheLogOfAScriptedSessionGivesTheViewersUserLabelsVoxelForVoxel)
 {
     TempDir dir;
-    const CliResult r = runOnSlab(dir.path, kSession, "--save painted.vdb");
+    // A save mid-session, then an undo of a step made before it.
+    const CliResult r = runOnSlab(dir.path, std::string(kSession) + "key ctrl+s\nkey ctrl+z\nclass 1\npaint 60 200 80 210\n", "--save painted.vdb");
     ASSERT_EQ(r.rc, 0) << r.out;
     const std::string log = readText(dir.path / "slab.vdb.session");
-    for (const char* line : {" drag ", " erase ", " undo\n", " redo\n", " class 3 chair ", " paint 3 ", " segments 3 ", " save ", " quit\n"})
+    for (const char* line : {" drag ", " erase ", " undo\n", " redo\n", " class 3 chair ", " paint 3 ", " segments 3 ", " save ", " labels ",
+                             " quit\n"})
         EXPECT_NE(log.find(line), std::string::npos) << "no '" << line << "' in the log:\n" << log;
     const UserLabels painted = userLabels(dir.path / "painted.vdb");
     std::set<int32_t> classes;
@@ -112,15 +114,18 @@ TEST(ViewerSession, AViewerKilledMidSessionRecoversEveryStrokeLoggedWhenTheVolum
 {
     TempDir dir;
     slabScene().save(dir.path / "slab.vdb");
+    slabScene().save(dir.path / "opened.vdb"); // the volume as the session opened it: ctrl+s saves over slab.vdb
     writePose(dir.path / "front.pose", slabPose());
-    writeText(dir.path / "events.txt", std::string("camera front.pose\n") + kSession + "class 1\npaint 150 60 170 60\nwait 60000\n");
+    // A save, an undo of a step made before it, a stroke; then the viewer waits to be killed.
+    writeText(dir.path / "events.txt",
+              std::string("camera front.pose\n") + kSession + "key ctrl+s\nkey ctrl+z\nclass 1\npaint 150 60 170 60\nwait 60000\n");
     // The viewer's own pid (sh execs it), to kill it and not xvfb-run.
     writeText(dir.path / "viewer.sh", "echo $$ >viewer.pid\nexec " + quote(viewerPath()) + " slab.vdb --size 320x240 --events events.txt\n");
     const KillOnExit guard{dir.path / "viewer.pid"};
     ASSERT_EQ(run("cd " + quote(dir.path) + " && (xvfb-run -a sh viewer.sh >killed.out 2>&1 &)"), 0);
     const fs::path log = dir.path / "slab.vdb.session";
     const auto start = std::chrono::steady_clock::now();
-    while (readText(log).find(" paint 1 ", readText(log).find(" segments ")) == std::string::npos) {
+    while (readText(log).find(" paint 1 ", readText(log).find(" labels ")) == std::string::npos) {
         ASSERT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << readText(dir.path / "killed.out");
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
@@ -134,10 +139,11 @@ TEST(ViewerSession, AViewerKilledMidSessionRecoversEveryStrokeLoggedWhenTheVolum
     writeText(dir.path / "none.txt", "wait 10\n");
     const CliResult reopened = runViewer(dir.path, "slab.vdb --size 320x240 --events none.txt --save recovered.vdb");
     ASSERT_EQ(reopened.rc, 0) << reopened.out;
-    EXPECT_NE(reopened.out.find("recovered"), std::string::npos) << reopened.out;
+    EXPECT_NE(reopened.out.find("unsaved lines of slab.vdb.session"), std::string::npos) << reopened.out;
     const UserLabels recovered = userLabels(dir.path / "recovered.vdb");
     EXPECT_FALSE(recovered.empty());
-    EXPECT_EQ(recovered, labelled(dir.path, "killed.session")) << "every line logged before the kill";
+    EXPECT_NE(recovered, userLabels(dir.path / "slab.vdb")) << "the lines after the save were replayed on it";
+    EXPECT_EQ(recovered, labelled(dir.path, "killed.session", "opened.vdb")) << "every line logged before the kill";
     // The log goes on from the lines it recovered.
     EXPECT_EQ(readText(log).find(firstLines(logged, 3)), 0u);
 }

@@ -55,7 +55,6 @@ public:
     /// flushes it. Returns false when the write failed (e.g. a full disk); the log is then
     /// incomplete, and failure() says why.
     bool append(const Stroke& line);
-    const std::filesystem::path& file() const { return mFile; }
     /// Empty while every line was written; else the first failure.
     const std::string& failure() const { return mFailure; }
 
