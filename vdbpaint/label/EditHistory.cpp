@@ -11,9 +11,9 @@ bool EditHistory::record(UserLabelEdit edit, bool joinLast)
     if (edit.changes.empty()) return false;
     if (joinLast && !mUndo.empty()) {
         // Segments of one drag paint one class (or erase), so no voxel changes twice.
-        auto& last = mUndo.back().edit.changes;
-        last.insert(last.end(), edit.changes.begin(), edit.changes.end());
-        std::stable_sort(last.begin(), last.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+        UserLabelEdit& last = mUndo.back().edit;
+        last.changes.insert(last.changes.end(), edit.changes.begin(), edit.changes.end());
+        last.sortChanges();
     }
     else
         mUndo.push_back(Step{std::move(edit), false});

@@ -68,7 +68,7 @@ UserLabelEdit paintSegments(Scene& scene, int classId, const std::vector<int32_t
     });
     UserLabelEdit edit;
     for (const auto& changes : perLeaf) edit.changes.insert(edit.changes.end(), changes.begin(), changes.end());
-    std::sort(edit.changes.begin(), edit.changes.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+    edit.sortChanges();
     redo(scene, edit); // applies every "after"
     return edit;
 }

@@ -79,7 +79,7 @@ size_t StrokePlayer::applyLabels(const Stroke& line)
         const int32_t before = now.getValue(ijk);
         if (before != v.label) edit.changes.push_back({ijk, before, v.label});
     }
-    std::sort(edit.changes.begin(), edit.changes.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+    edit.sortChanges();
     redo(mScene, edit);
     noteUserLabelEdit(mScene, mSolver, edit);
     return edit.changes.size();

@@ -130,7 +130,7 @@ UserLabelEdit collect(const std::vector<const LeafT*>& leaves, const Brush& brus
     });
     UserLabelEdit edit;
     for (auto& changes : perLeaf) edit.changes.insert(edit.changes.end(), changes.begin(), changes.end());
-    std::sort(edit.changes.begin(), edit.changes.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+    edit.sortChanges();
     return edit;
 }
 
@@ -154,6 +154,11 @@ void apply(Scene& scene, const UserLabelEdit& edit, bool forward)
 }
 
 } // namespace
+
+void UserLabelEdit::sortChanges()
+{
+    std::stable_sort(changes.begin(), changes.end(), [](const Change& a, const Change& b) { return a.ijk < b.ijk; });
+}
 
 openvdb::CoordBBox UserLabelEdit::bounds() const
 {

@@ -23,6 +23,8 @@ struct UserLabelEdit {
     std::vector<Change> changes; ///< sorted by coordinate
     /// Bounding box (index space) of the changed voxels; empty when nothing changed.
     openvdb::CoordBBox bounds() const;
+    /// Sorts the changes by coordinate (stable: changes of one voxel keep their order).
+    void sortChanges();
 };
 
 /// Which voxels (index coordinates) a brush may change, e.g. only those the viewer's camera sees;

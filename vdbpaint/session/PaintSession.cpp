@@ -33,7 +33,7 @@ UserLabelEdit labelDifference(const openvdb::Int32Grid* now, const openvdb::Int3
     if (target)
         for (auto it = target->cbeginValueOn(); it; ++it)
             if (*it != 0 && valueOf(now, it.getCoord()) == 0) edit.changes.push_back({it.getCoord(), 0, *it});
-    std::sort(edit.changes.begin(), edit.changes.end(), [](const auto& a, const auto& b) { return a.ijk < b.ijk; });
+    edit.sortChanges();
     return edit;
 }
 
