@@ -17,6 +17,11 @@ for tool in munged slurmctld slurmd sbatch squeue sinfo; do
     exit 77
   fi
 done
+# The daemons run as root here (SlurmUser=root); another user cannot start them.
+if [ "$(id -u)" -ne 0 ]; then
+  echo "SKIP: the one-node Slurm cluster needs root to start munged, slurmctld and slurmd"
+  exit 77
+fi
 
 T="$(mktemp -d /tmp/vdbpaint-slurm.XXXXXX)"
 chmod 755 "$T" # munged wants its socket's folder searchable by all
