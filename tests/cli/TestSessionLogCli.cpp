@@ -14,17 +14,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// A drag seen by the slab's test camera, in front of its front face.
-std::string drag()
-{
-    Stroke s;
-    s.kind = Stroke::Kind::Drag;
-    s.cameraToWorld = slabPose();
-    s.intrinsics = slabCamera();
-    s.nearDepth = 0.02;
-    s.farDepth = 2.0;
-    return "@1.5 " + formatStroke(s) + "\n";
-}
+/// A timed drag line seen by the slab's test camera.
+std::string drag() { return "@1.5 " + slabDragLine(); }
 
 /// Counts the user labels of @a volume per class; -1 counts those on the slab's back face.
 std::map<int, size_t> counts(const fs::path& volume)

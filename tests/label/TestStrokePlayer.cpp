@@ -23,17 +23,6 @@ std::vector<Stroke> lines(const std::string& text)
     return parseStrokes(in, "log", slabScene().classes, ".");
 }
 
-/// A drag line seen by the slab's test camera.
-std::string dragFromTheFront()
-{
-    Stroke drag;
-    drag.kind = Stroke::Kind::Drag;
-    drag.cameraToWorld = slabPose();
-    drag.intrinsics = slabCamera();
-    drag.nearDepth = 0.02;
-    drag.farDepth = 2.0;
-    return formatStroke(drag) + "\n";
-}
 
 size_t labelled(const Scene& scene) { return scene.userLabel ? scene.userLabel->activeVoxelCount() : 0; }
 
@@ -64,7 +53,7 @@ TEST(StrokePlayer, ADragPaintsOnlyWhatItsCameraSawAndAPlainPaintLineEverything)
     // Through the slab (3 voxels thick) with a 5 cm brush: both faces are within reach.
     const std::string paint = "paint 2 0.05 0 0 0.01 0.05 0 0.01\n";
     Player dragged;
-    dragged.play(dragFromTheFront() + paint);
+    dragged.play(slabDragLine() + paint);
     EXPECT_GT(labelled(dragged.scene), 0u);
     EXPECT_FALSE(backFacePainted(dragged.scene)) << "the drag's camera does not see the back face";
     Player plain;
@@ -75,7 +64,7 @@ TEST(StrokePlayer, ADragPaintsOnlyWhatItsCameraSawAndAPlainPaintLineEverything)
 TEST(StrokePlayer, TheLinesOfADragUndoAsOneStepAndRedoAsOne)
 {
     Player p;
-    p.play(dragFromTheFront() + "paint 1 0.03 -0.2 0 0\npaint 1 0.03 -0.2 0 0 -0.1 0 0\n" + dragFromTheFront() +
+    p.play(slabDragLine() + "paint 1 0.03 -0.2 0 0\npaint 1 0.03 -0.2 0 0 -0.1 0 0\n" + slabDragLine() +
            "paint 2 0.03 0.2 0 0\n");
     EXPECT_EQ(p.history.undoCount(), 2u);
     const size_t both = labelled(p.scene);
@@ -94,7 +83,7 @@ TEST(StrokePlayer, TheLinesOfADragUndoAsOneStepAndRedoAsOne)
 TEST(StrokePlayer, ASaveEndsTheHistoryAndALabelsLineSetsVoxelsOutsideIt)
 {
     Player p;
-    p.play(dragFromTheFront() + "paint 1 0.03 -0.2 0 0\nsave out.vdb\n");
+    p.play(slabDragLine() + "paint 1 0.03 -0.2 0 0\nsave out.vdb\n");
     EXPECT_EQ(p.history.undoCount(), 0u);
     try {
         p.play("undo\n");

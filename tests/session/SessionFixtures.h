@@ -2,9 +2,11 @@
 // A thin slab (3 voxels thick, both faces observed) in front of a camera, for the tests of what
 // a view sees and what the brush may paint.
 #include "vdbpaint/core/Camera.h"
+#include "vdbpaint/label/StrokeFile.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <sstream>
+#include <string>
 
 namespace vdbpaint::test {
 
@@ -35,5 +37,17 @@ inline Scene slabScene()
 /// A 160x120 camera 0.5 m in front of the slab's front face, looking along +z.
 inline Intrinsics slabCamera() { return Intrinsics{160, 160, 79.5, 59.5, 160, 120}; }
 inline Pose slabPose() { return lookAt({0, 0, -0.5}, {0, 0, 1}, {0, -1, 0}); }
+
+/// A session-log drag line (without its time) seen by the slab's camera, in front of its front face.
+inline std::string slabDragLine()
+{
+    Stroke drag;
+    drag.kind = Stroke::Kind::Drag;
+    drag.cameraToWorld = slabPose();
+    drag.intrinsics = slabCamera();
+    drag.nearDepth = 0.02;
+    drag.farDepth = 2.0;
+    return formatStroke(drag) + "\n";
+}
 
 } // namespace vdbpaint::test
