@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 
 namespace vdbpaint::cli {
@@ -113,7 +114,9 @@ ScanRecord runScan(const BatchRun& run, const ManifestRow& row, const fs::path& 
         const LabelScores scores = evaluateLabels(*scene.label, *scene.gtLabel);
         if (scores.evaluated > 0) record.accuracy = scores.overallAccuracy;
     }
-    record.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // Whole milliseconds, as the record keeps them: a rerun's summary then rounds them as this one does.
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    record.seconds = std::round(seconds * 1000.0) / 1000.0;
     return record;
 }
 

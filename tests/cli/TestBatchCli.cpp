@@ -132,9 +132,9 @@ TEST(BatchCli, ARerunSkipsTheDoneScansAndRedoesAChangedOne)
     EXPECT_NE(again.out.find("b: done earlier, skipped"), std::string::npos) << again.out;
     EXPECT_NE(again.out.find("2 done (0 labelled now)"), std::string::npos) << again.out;
     EXPECT_EQ(summary(tmp.path / "out" / "summary.tsv"), first);
-    // A changed input is labelled again; the other stays as it was.
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    fs::last_write_time(tmp.path / "b.vdb", fs::file_time_type::clock::now());
+    // A changed input is labelled again; the other stays as it was. The time moves by an hour, so
+    // a file system that keeps whole seconds (ext4 with small inodes) sees the change too.
+    fs::last_write_time(tmp.path / "b.vdb", fs::last_write_time(tmp.path / "b.vdb") - std::chrono::hours(1));
     const CliResult changed = runCli(tmp.path, batch("scans.tsv", "out"), "changed");
     ASSERT_EQ(changed.rc, 0) << changed.all();
     EXPECT_NE(changed.out.find("a: done earlier, skipped"), std::string::npos) << changed.out;
