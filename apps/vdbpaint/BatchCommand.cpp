@@ -65,12 +65,14 @@ std::string rowCommand(const BatchRun& run, const std::string& rowArg, int threa
 
 namespace {
 
-/// --threads, else SLURM_CPUS_PER_TASK (an array task's share of its node), else 0: all cores.
+/// --threads, else SLURM_CPUS_PER_TASK (an array task's share of its node), else inside a Slurm
+/// job SLURM_CPUS_ON_NODE (the CPUs it was given: one unless asked), else 0: all cores.
 int threadCount(const BatchArgs& args)
 {
     if (args.threads > 0) return args.threads;
-    const char* slurm = std::getenv("SLURM_CPUS_PER_TASK");
-    return slurm ? std::max(0, std::atoi(slurm)) : 0;
+    for (const char* name : {"SLURM_CPUS_PER_TASK", "SLURM_CPUS_ON_NODE"})
+        if (const char* cpus = std::getenv(name)) return std::max(0, std::atoi(cpus));
+    return 0;
 }
 
 std::unique_ptr<tbb::global_control> limitThreads(int threads)
@@ -268,7 +270,7 @@ void addBatchCommand(CLI::App& app)
                             ->check(CLI::Range(1, 1024))
                             ->capture_default_str();
     cmd->add_option("--retry", args->retry, "Run a failing scan up to this many more times")->check(CLI::Range(0, 100))->capture_default_str();
-    cmd->add_option("--threads", args->threads, "Worker threads in all (default: SLURM_CPUS_PER_TASK, else all cores)")->check(CLI::Range(1, 1024));
+    cmd->add_option("--threads", args->threads, "Worker threads in all (default: SLURM_CPUS_PER_TASK, else SLURM_CPUS_ON_NODE in a Slurm job, else all cores); with --slurm, each task's --cpus-per-task")->check(CLI::Range(1, 1024));
     CLI::Option* row = cmd->add_option("--row", args->row, "Run only this row (0 = the first scan), as a Slurm array task does")
                            ->check(CLI::NonNegativeNumber)
                            ->excludes(jobs);

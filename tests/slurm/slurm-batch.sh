@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
 # `vdbpaint batch --slurm` on a real single-node Slurm cluster started here: munged, slurmctld
-# and slurmd on localhost with a generated slurm.conf in a temporary folder (no systemd, no
-# cgroups: proctrack/linuxproc, task/none). Three small scans, one of them a truncated PLY: two
+# and slurmd on localhost (one-node-cluster.sh). Three small scans, one of them a truncated PLY: two
 # done and one failed with its error; the damaged one fixed, --resubmit-failed runs only it; the
 # label grids equal those of a local run. The daemons are stopped on every exit.
 #
@@ -23,20 +22,11 @@ if [ "$(id -u)" -ne 0 ]; then
   exit 77
 fi
 
+source "$(dirname "${BASH_SOURCE[0]}")/one-node-cluster.sh"
 T="$(mktemp -d /tmp/vdbpaint-slurm.XXXXXX)"
-chmod 755 "$T" # munged wants its socket's folder searchable by all
-stop_daemons() {
-  for daemon in slurmd slurmctld munged; do
-    [ -s "$T/$daemon.pid" ] && kill "$(cat "$T/$daemon.pid")" 2>/dev/null || true
-  done
-  sleep 1
-  for daemon in slurmd slurmctld munged; do
-    [ -s "$T/$daemon.pid" ] && kill -9 "$(cat "$T/$daemon.pid")" 2>/dev/null || true
-  done
-}
 on_exit() {
   rc=$?
-  stop_daemons
+  cluster_stop "$T"
   if [ $rc -ne 0 ] && [ $rc -ne 77 ]; then
     echo "--- logs ($T) ---"
     tail -n 20 "$T"/*.log "$T"/out/logs/*.log 2>/dev/null || true
@@ -46,52 +36,7 @@ on_exit() {
 }
 trap on_exit EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-
-# Ports of our own, so that another copy of this test (or a real Slurm) does not answer.
-PORT=$((20000 + RANDOM % 20000))
-mkdir -p "$T/state" "$T/spool"
-head -c 1024 /dev/urandom >"$T/munge.key"
-chmod 400 "$T/munge.key"
-cat >"$T/slurm.conf" <<EOF
-ClusterName=vdbpaint$PORT
-SlurmctldHost=localhost(127.0.0.1)
-SlurmctldPort=$PORT
-SlurmdPort=$((PORT + 1))
-SlurmUser=root
-SlurmdUser=root
-AuthType=auth/munge
-AuthInfo=socket=$T/munge.sock
-CredType=cred/munge
-StateSaveLocation=$T/state
-SlurmdSpoolDir=$T/spool
-SlurmctldPidFile=$T/slurmctld.pid
-SlurmdPidFile=$T/slurmd.pid
-SlurmctldLogFile=$T/slurmctld.log
-SlurmdLogFile=$T/slurmd.log
-ProctrackType=proctrack/linuxproc
-TaskPlugin=task/none
-SelectType=select/cons_tres
-SelectTypeParameters=CR_CPU
-SchedulerType=sched/builtin
-JobAcctGatherType=jobacct_gather/none
-AccountingStorageType=accounting_storage/none
-JobCompType=jobcomp/none
-MpiDefault=none
-ReturnToService=2
-SlurmdParameters=config_overrides
-NodeName=vdbpaintnode NodeAddr=127.0.0.1 CPUs=2 State=UNKNOWN
-PartitionName=test Nodes=vdbpaintnode Default=YES MaxTime=10 State=UP
-EOF
-export SLURM_CONF="$T/slurm.conf"
-timeout 20 munged --key-file="$T/munge.key" --socket="$T/munge.sock" --pid-file="$T/munged.pid" \
-  --log-file="$T/munged.log" --seed-file="$T/munged.seed" --force || fail "munged did not start"
-timeout 20 slurmctld -i || fail "slurmctld did not start"
-timeout 20 slurmd -N vdbpaintnode || fail "slurmd did not start"
-for _ in $(seq 60); do
-  timeout 5 sinfo -h -o %t 2>/dev/null | grep -q idle && break
-  sleep 1
-done
-timeout 5 sinfo -h -o %t | grep -q idle || fail "the node never became idle: $(timeout 5 sinfo 2>&1)"
+cluster_start "$T" 2 10 || fail "the cluster did not start"
 
 # Three small scans and a tiny forest.
 cd "$T"
@@ -106,14 +51,7 @@ head -c 20000 scan.ply >damaged.ply
 printf 'id\tinput\tvoxel\nroom\tscene.vdb\t\nmesh\tscan.ply\t0.05\ndamaged\tdamaged.ply\t0.05\n' >scans.tsv
 BATCH=(batch scans.tsv --model m.forest --export labels --iterations 50)
 
-# wait_for_jobs: until squeue lists none of ours (at most 3 minutes).
-wait_for_jobs() {
-  for _ in $(seq 180); do
-    [ -z "$(timeout 5 squeue -h -o %i)" ] && return 0
-    sleep 1
-  done
-  fail "jobs still queued after 3 minutes: $(timeout 5 squeue 2>&1)"
-}
+wait_for_jobs() { cluster_wait_idle 180 || fail "the jobs did not end"; }
 status_of() { awk -F'\t' -v id="$1" '$1 == id { print $2 }' out/summary.tsv; }
 
 timeout 60 "$V" "${BATCH[@]}" -o out --slurm --max-running 2 >submit.txt 2>&1 || fail "submit: $(cat submit.txt)"
