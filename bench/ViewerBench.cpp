@@ -89,7 +89,7 @@ void BM_SurfaceViewSplat(benchmark::State& state)
     size_t seen = 0;
     for (auto _ : state) {
         splat.render(points, p.camera, p.pose, p.scene.voxelSize());
-        const SurfaceView view(p.scene, p.camera, p.pose, splat.renderedView(p.scene, points));
+        const SurfaceView view(p.scene, p.camera, p.pose, splat.renderedView(points));
         seen = view.surfacePixels();
     }
     state.SetLabel(p.source);

@@ -356,7 +356,7 @@ std::unique_ptr<SurfaceView> Viewer::splattedView(const Intrinsics& k, const Pos
     if (!mSurfaceExtracted) mSurface.extractAll(scene);
     mSurfaceExtracted = true;
     mSplat.render(mSurface.points(), k, pose, scene.voxelSize());
-    return std::make_unique<SurfaceView>(scene, k, pose, mSplat.renderedView(scene, mSurface.points()));
+    return std::make_unique<SurfaceView>(scene, k, pose, mSplat.renderedView(mSurface.points()));
 }
 
 void Viewer::refreshView(int scale)

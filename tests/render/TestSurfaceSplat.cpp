@@ -48,7 +48,7 @@ TEST(SurfaceSplat, TheViewMatchesTheRayCastOne)
     const auto& points = surface.extractAll(scene);
     SurfaceSplat splat;
     splat.render(points, k, kFront, scene.voxelSize());
-    const RenderedView splatted = splat.renderedView(scene, points), cast = rayCast(scene, k, kFront);
+    const RenderedView splatted = splat.renderedView(points), cast = rayCast(scene, k, kFront);
     int both = 0, castOnly = 0, splatOnly = 0, sameDepth = 0, sameColour = 0;
     // The frame's edge is left out: rays that enter the fused band sideways there miss it.
     for (int v = kEdge; v < k.height - kEdge; ++v)
@@ -83,7 +83,7 @@ TEST(SurfaceSplat, TheImageDoesNotDependOnTheThreadCount)
         VisibleSurface surface;
         SurfaceSplat splat;
         splat.render(surface.extractAll(scene), k, kFront, scene.voxelSize());
-        return splat.renderedView(scene, surface.extractAll(scene)).depth;
+        return splat.renderedView(surface.extractAll(scene)).depth;
     };
     const cv::Mat one = depth(1), two = depth(2);
     EXPECT_EQ(cv::countNonZero(one != two), 0);
@@ -97,5 +97,5 @@ TEST(SurfaceSplat, PointsFacingAwayAreNotDrawn)
     // From behind the wall only the wall's back (and the sphere's unobserved back) would show.
     const Pose behind = lookAt({0, 0, 3.0}, kCentre, {0, -1, 0});
     splat.render(surface.extractAll(scene), testCamera(160, 120), behind, scene.voxelSize());
-    EXPECT_EQ(cv::countNonZero(splat.renderedView(scene, surface.extractAll(scene)).depth), 0);
+    EXPECT_EQ(cv::countNonZero(splat.renderedView(surface.extractAll(scene)).depth), 0);
 }

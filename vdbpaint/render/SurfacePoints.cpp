@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace vdbpaint {
 
@@ -54,6 +55,15 @@ struct ViewFrustum {
 };
 
 using LeafT = openvdb::FloatTree::LeafNodeType;
+using ColourLeafT = openvdb::Vec3fTree::LeafNodeType;
+
+/// @a colour (0-1 per channel) as 8-bit RGB.
+std::array<uint8_t, 3> toRgb8(const openvdb::Vec3f& colour)
+{
+    std::array<uint8_t, 3> rgb;
+    for (int k = 0; k < 3; ++k) rgb[k] = static_cast<uint8_t>(std::clamp(colour[k] * 255.0f + 0.5f, 0.0f, 255.0f));
+    return rgb;
+}
 
 /// A leaf with its six face neighbours (null where there is none: a tile, read as unobserved).
 struct LeafNeighbourhood {
@@ -104,8 +114,9 @@ struct LeafNeighbourhood {
 };
 
 /// The surface points of one leaf (see the file's comment).
-void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccessor& sdf, const ViewFrustum* view,
-                       const Eigen::Vector3d& gridOrigin, double voxel, float band, std::vector<SurfacePoint>& out)
+void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccessor& sdf, const ColourLeafT* colour,
+                       const ViewFrustum* view, const Eigen::Vector3d& gridOrigin, double voxel, float band,
+                       std::vector<SurfacePoint>& out)
 {
     const LeafNeighbourhood around(leaf, sdf);
     for (auto it = leaf.getValueMask().beginOn(); it; ++it) {
@@ -122,7 +133,7 @@ void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccesso
         const Eigen::Vector3d world = gridOrigin + voxel * index;
         const Eigen::Vector3d normal = Eigen::Vector3d(g.x(), g.y(), g.z()) / std::sqrt(double(g2));
         if (view && (normal.dot(view->eye - world) <= 0.0 || !view->sees(world))) continue;
-        out.push_back({world.cast<float>(), normal.cast<float>(), ijk});
+        out.push_back({world.cast<float>(), normal.cast<float>(), ijk, colour ? toRgb8(colour->getValue(n)) : std::array<uint8_t, 3>{}});
     }
 }
 
@@ -160,12 +171,15 @@ const std::vector<SurfacePoint>& VisibleSurface::collect(const Scene& scene, con
         tbb::blocked_range<size_t>(0, chunks, 1),
         [&](const tbb::blocked_range<size_t>& r) {
             const openvdb::FloatGrid::ConstAccessor sdf = scene.sdf->getConstAccessor();
+            std::optional<openvdb::Vec3fGrid::ConstAccessor> colour;
+            if (scene.color) colour.emplace(scene.color->getConstAccessor());
             for (size_t c = r.begin(); c < r.end(); ++c) {
                 const size_t end = std::min(leaves.leafCount(), (c + 1) * internal::kLeavesPerChunk);
                 for (size_t i = c * internal::kLeavesPerChunk; i < end; ++i) {
                     const LeafT& leaf = leaves.leaf(i);
-                    if (!view || view->maySee(leafCentre(leaf), leafRadius))
-                        internal::leafSurfacePoints(leaf, sdf, view, gridOrigin, voxel, band, mChunks[c]);
+                    if (view && !view->maySee(leafCentre(leaf), leafRadius)) continue;
+                    const internal::ColourLeafT* colourLeaf = colour ? colour->probeConstLeaf(leaf.origin()) : nullptr;
+                    internal::leafSurfacePoints(leaf, sdf, colourLeaf, view, gridOrigin, voxel, band, mChunks[c]);
                 }
             }
         },

@@ -23,6 +23,8 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <cstdint>
 #include <vector>
 
 namespace vdbpaint {
@@ -40,7 +42,8 @@ constexpr double kPictureBandVoxels = 1.0;
 struct SurfacePoint {
     Eigen::Vector3f position; ///< world, metres, on the zero crossing
     Eigen::Vector3f normal;   ///< world, unit, towards free space (sdf > 0)
-    openvdb::Coord voxel;     ///< the voxel it comes from (its colour and labels)
+    openvdb::Coord voxel;     ///< the voxel it comes from (its labels)
+    std::array<uint8_t, 3> colour{}; ///< the voxel's fused colour, RGB (black without a colour grid)
 };
 
 struct DepthRange {

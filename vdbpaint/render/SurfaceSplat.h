@@ -46,20 +46,31 @@ public:
     const Intrinsics& camera() const { return mCamera; }
 
     /// The rendered image as a ray cast gives it (RayCaster.h): depth (of each pixel's point),
-    /// world normals and the fused colour of each point's voxel; no labels. @a points and
-    /// @a scene are those of the last render().
-    RenderedView renderedView(const Scene& scene, const std::vector<SurfacePoint>& points) const;
+    /// world normals and the fused colour of each point's voxel; no labels. @a points are those
+    /// of the last render().
+    RenderedView renderedView(const std::vector<SurfacePoint>& points) const;
 
 private:
-    void project(const std::vector<SurfacePoint>& points, const Pose& cameraToWorld);
-    /// Calls @a function(point, pixel, squared offset from the pixel's centre) for each pixel of each splat.
+    /// The points in the camera's frame and where each lands in the image (@a voxelSize sizes the splats).
+    void project(const std::vector<SurfacePoint>& points, const Pose& cameraToWorld, double voxelSize);
+    /// Calls @a function(footprint, point index, pixel, squared offset from the pixel's centre)
+    /// for each pixel of each splat.
     template <typename SplatFunction>
-    void forEachSplat(double voxelSize, const SplatFunction& function) const;
+    void forEachSplat(const SplatFunction& function) const;
+
+    /// Where a point lands: its image position and the pixels its voxel covers, columns
+    /// [x0, x1] and rows [y0, y1] (empty, x0 > x1, for a point behind the camera, facing away or
+    /// outside the image).
+    struct Footprint {
+        float u, v, depth;
+        int32_t x0, x1, y0, y1;
+    };
 
     Intrinsics mCamera;
     Eigen::Matrix3d mToWorld = Eigen::Matrix3d::Identity(); ///< camera-to-world rotation
     std::vector<Eigen::Vector3f> mInCamera, mNormals;
-    std::unique_ptr<std::atomic<uint64_t>[]> mNearest; ///< the z-buffer: depth and point index
+    std::vector<Footprint> mFootprints;
+    std::unique_ptr<std::atomic<uint32_t>[]> mNearest; ///< the z-buffer: the nearest depth's bits (no index: only the depth is used)
     std::unique_ptr<std::atomic<uint64_t>[]> mCentred; ///< the chosen point: offset and point index
     size_t mPixels = 0;
 };

@@ -64,18 +64,23 @@ void SurfaceView::adopt(const Scene& scene, const RenderedView& r, bool link)
     mDepth = r.depth;
     mColour = r.color;
     mShade = cv::Mat::zeros(mLow.height, mLow.width, CV_8UC1);
-    const Eigen::Matrix3d rot = mPose.linear();
+    const Eigen::Matrix3f rot = mPose.linear().cast<float>();
     tbb::parallel_for(tbb::blocked_range<int>(0, mLow.height), [&](const tbb::blocked_range<int>& rows) {
-        for (int v = rows.begin(); v < rows.end(); ++v)
+        for (int v = rows.begin(); v < rows.end(); ++v) {
+            const float* depth = mDepth.ptr<float>(v);
+            const cv::Vec3b* normal = r.normal.ptr<cv::Vec3b>(v);
+            uint8_t* shade = mShade.ptr<uint8_t>(v);
+            const float y = float((v - mLow.cy) / mLow.fy);
             for (int u = 0; u < mLow.width; ++u) {
-                if (mDepth.at<float>(v, u) <= 0) continue;
-                const cv::Vec3b n8 = r.normal.at<cv::Vec3b>(v, u);
-                const Eigen::Vector3d n(n8[0] / 127.5 - 1.0, n8[1] / 127.5 - 1.0, n8[2] / 127.5 - 1.0);
-                const Eigen::Vector3d ray = (rot * Eigen::Vector3d((u - mLow.cx) / mLow.fx, (v - mLow.cy) / mLow.fy, 1.0)).normalized();
+                if (depth[u] <= 0) continue;
+                const cv::Vec3b n8 = normal[u];
+                const Eigen::Vector3f n(n8[0] / 127.5f - 1.0f, n8[1] / 127.5f - 1.0f, n8[2] / 127.5f - 1.0f);
+                const Eigen::Vector3f ray = rot * Eigen::Vector3f(float((u - mLow.cx) / mLow.fx), y, 1.0f);
                 // A headlight: surfaces facing the camera are bright, grazing ones darker.
-                const double lambert = std::abs(n.normalized().dot(ray));
-                mShade.at<uint8_t>(v, u) = static_cast<uint8_t>(std::lround(255.0 * (0.3 + 0.7 * lambert)));
+                const float lambert = std::abs(n.dot(ray)) / std::sqrt(n.squaredNorm() * ray.squaredNorm());
+                shade[u] = static_cast<uint8_t>(255.0f * (0.3f + 0.7f * std::min(lambert, 1.0f)) + 0.5f);
             }
+        }
     });
     mSurfacePixels = static_cast<size_t>(cv::countNonZero(mDepth));
     if (link) relink(scene);
