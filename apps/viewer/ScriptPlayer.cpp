@@ -118,7 +118,8 @@ void Viewer::scriptWait(double ms)
     const auto start = Clock::now();
     while (msSince(start) < ms) {
         frame();
-        if (!mLastTick.qChanged) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        // Idle frames sleep as the window's timer would; a playing sequence runs frame after frame.
+        if (!mLastTick.qChanged && !mPlaying && !mReplayPlaying) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
 }
 

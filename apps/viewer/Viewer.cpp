@@ -44,7 +44,6 @@ Viewer::Viewer(const ViewerOptions& options) : mOptions(options), mSaveAtExit(!o
 
 Viewer::~Viewer()
 {
-    if (mPendingView.valid()) mPendingView.wait(); // they read the scene
     if (mSuggesting.valid()) mSuggesting.wait();
 }
 
@@ -121,8 +120,7 @@ void Viewer::stepSequence()
         message("end of the sequence");
         return;
     }
-    // They read the grids fusion writes.
-    if (mPendingView.valid()) mPendingView.wait();
+    // It reads the grids fusion writes.
     if (mSuggesting.valid()) mSuggesting.wait();
     if (!mSequence->fuseNext()) {
         frameSkipped();
@@ -264,10 +262,8 @@ void Viewer::beginDrag(int x, int y, bool erase)
     mDrag.active = true;
     mDrag.erase = erase;
     mDrag.lasso = mLassoTool && !erase;
-    // Picking and visibility need the full-resolution view of the current camera.
+    // Picking and visibility need the view of the current camera.
     beforeRender();
-    takePendingView(true);
-    if (mView->scale() > 1) refreshView(1);
     dragTo(x, y);
 }
 
@@ -389,8 +385,7 @@ void Viewer::frame()
     if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && !mReplay && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes)
         save(true);
     // An idle window is not redrawn: llvmpipe would spend a core on it.
-    const bool refining = mPendingView.valid() || (mView && mView->scale() > 1);
-    if (mImageStale || mViewStale || mTextDirty || mLastTick.steps > 0 || refining || mPlaying || mReplayPlaying || mDrag.active) render();
+    if (mImageStale || mViewStale || mTextDirty || mLastTick.steps > 0 || mPlaying || mReplayPlaying || mDrag.active) render();
 }
 
 int Viewer::runInteractive()

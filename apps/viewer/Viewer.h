@@ -80,6 +80,7 @@ struct ViewerStats {
     std::vector<double> frameMs;        ///< all frame times
     std::vector<double> latencyMs;      ///< stroke to first rendered propagation
     std::vector<double> fullViewMs;     ///< full-resolution views (splatted, or ray-cast while a sequence fuses)
+    std::vector<double> playFrameMs;    ///< frame times while a sequence plays (fusing, rendering, the inset)
     static double median(std::vector<double> v);
 };
 
@@ -219,14 +220,11 @@ private:
     void setCameraPose(const Pose& cameraToWorld, double verticalFovDegrees);
     Intrinsics viewIntrinsics() const;
     Pose viewPose() const;
-    RayCastOptions rayRange(const Pose& pose) const;
+    /// The depths at which @a pose may see the scene.
+    DepthRange depthRange(const Pose& pose) const;
     void updateBounds();
-    void refreshView(int scale);
-    /// Whether views are splatted (the geometry is fixed) rather than ray-cast.
-    bool splatsViews() const { return !mSequence; }
+    void refreshView();
     std::unique_ptr<SurfaceView> splattedView(const Intrinsics& k, const Pose& pose);
-    void takePendingView(bool wait);
-    void startPendingView(const Intrinsics& k);
     void updateImage();
     void updateBrushRing(const std::optional<Eigen::Vector3d>& at);
     void updateFrustum();
@@ -247,15 +245,12 @@ private:
     ViewerOptions mOptions;
     std::unique_ptr<PaintSession> mSession;
     std::unique_ptr<SurfaceView> mView;
-    /// The full-resolution view, ray-cast on a worker thread once the camera stops: the window
-    /// stays responsive meanwhile.
-    std::future<std::unique_ptr<SurfaceView>> mPendingView;
     bool mViewStale = true, mImageStale = true;
     Eigen::Vector3d mBoundsMin = Eigen::Vector3d::Zero(), mBoundsMax = Eigen::Vector3d::Zero(); ///< of the scene, world
     Clock::time_point mLastCameraChange;
-    std::atomic<double> mNsPerRay{200.0}; ///< measured ray-cast cost, to size the level of detail
-    /// The scene's surface points, splatted into every view of a scene whose geometry does not
-    /// change (no sequence fusing into it): full resolution at every frame, no level of detail.
+    /// The surface points splatted into every view, at full resolution: of a volume, all of
+    /// them, extracted once (its geometry does not change); while a sequence fuses, those in the
+    /// view, extracted again for every view.
     VisibleSurface mSurface{kPictureBandVoxels};
     SurfaceSplat mSplat;
     bool mSurfaceExtracted = false;

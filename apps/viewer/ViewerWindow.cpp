@@ -41,8 +41,6 @@ namespace vdbpaint::viewer {
 
 namespace {
 
-/// While the camera moves the surface is ray-cast at a coarser resolution sized to this.
-constexpr double kMovingFrameMs = 25.0;
 /// The full resolution (and mean-field) return once the camera has been still this long.
 constexpr double kSettleMs = 150.0;
 constexpr double kMessageSeconds = 6.0;
@@ -336,16 +334,14 @@ std::pair<int, int> Viewer::displayPixel(const Eigen::Vector2d& p) const
 
 // --- the surface --------------------------------------------------------------------------------
 
-RayCastOptions Viewer::rayRange(const Pose& pose) const
+DepthRange Viewer::depthRange(const Pose& pose) const
 {
-    // Rays end behind the farthest corner of the scene: beyond it there is nothing to hit.
-    RayCastOptions range;
-    range.minDepth = 0.02;
-    range.maxDepth = 0.1;
+    // Up to the farthest corner of the scene: beyond it there is nothing to see.
+    DepthRange range{0.02, 0.1};
     for (int corner = 0; corner < 8; ++corner) {
         const Eigen::Vector3d p((corner & 4) ? mBoundsMax.x() : mBoundsMin.x(), (corner & 2) ? mBoundsMax.y() : mBoundsMin.y(),
                                 (corner & 1) ? mBoundsMax.z() : mBoundsMin.z());
-        range.maxDepth = std::max(range.maxDepth, (pose.inverse() * p).z() + 0.1);
+        range.max = std::max(range.max, (pose.inverse() * p).z() + 0.1);
     }
     return range;
 }
@@ -353,51 +349,22 @@ RayCastOptions Viewer::rayRange(const Pose& pose) const
 std::unique_ptr<SurfaceView> Viewer::splattedView(const Intrinsics& k, const Pose& pose)
 {
     const Scene& scene = mSession->scene();
-    if (!mSurfaceExtracted) mSurface.extractAll(scene);
-    mSurfaceExtracted = true;
+    if (mSequence) mSurface.extract(scene, k, pose, depthRange(pose));
+    else if (!mSurfaceExtracted) {
+        mSurface.extractAll(scene);
+        mSurfaceExtracted = true;
+    }
     mSplat.render(mSurface.points(), k, pose, scene.voxelSize());
     return std::make_unique<SurfaceView>(scene, k, pose, mSplat.renderedView(mSurface.points()));
 }
 
-void Viewer::refreshView(int scale)
+void Viewer::refreshView()
 {
     const auto start = Clock::now();
-    const Pose pose = viewPose();
-    if (splatsViews()) scale = 1;
-    mView = splatsViews() ? splattedView(viewIntrinsics(), pose)
-                          : std::make_unique<SurfaceView>(mSession->scene(), viewIntrinsics(), pose, scale, rayRange(pose));
-    const double ms = msSince(start);
-    const double rays = double(mView->camera().width) * mView->camera().height / double(scale * scale);
-    mNsPerRay = 1e6 * ms / std::max(1.0, rays);
-    if (scale == 1) mStats.fullViewMs.push_back(ms);
+    mView = splattedView(viewIntrinsics(), viewPose());
+    mStats.fullViewMs.push_back(msSince(start));
     mViewStale = false;
     mImageStale = true;
-}
-
-void Viewer::takePendingView(bool wait)
-{
-    if (!mPendingView.valid() || (!wait && mPendingView.wait_for(std::chrono::seconds(0)) != std::future_status::ready)) return;
-    std::unique_ptr<SurfaceView> view = mPendingView.get();
-    // A view of an earlier camera is dropped.
-    if (!view->cameraToWorld().isApprox(viewPose(), 1e-7) || view->camera().width != viewIntrinsics().width) return;
-    view->relink(mSession->scene());
-    mView = std::move(view);
-    mImageStale = true;
-}
-
-/// The full-resolution view of the current camera, ray-cast on a worker thread.
-void Viewer::startPendingView(const Intrinsics& k)
-{
-    const Pose p = viewPose();
-    const auto start = Clock::now();
-    // A copy of the scene that shares its grids (fusion, their only writer, waits for this
-    // worker) but not the class table, which Ctrl+N extends meanwhile (found by ThreadSanitizer).
-    mPendingView = std::async(std::launch::async, [this, k, p, range = rayRange(p), start, scene = mSession->scene()] {
-        auto view = std::make_unique<SurfaceView>(scene, k, p, 1, range, false);
-        const double ms = msSince(start);
-        mNsPerRay = 1e6 * ms / std::max(1.0, double(k.width) * k.height);
-        return view;
-    });
 }
 
 void Viewer::beforeRender()
@@ -417,14 +384,7 @@ void Viewer::beforeRender()
                        mView->camera().width != k.width || mView->camera().height != k.height;
     if (moved || mViewStale) {
         if (moved) mLastCameraChange = Clock::now();
-        // Coarser while moving, sized from the measured cost of a ray.
-        const double fullMs = double(k.width) * k.height * mNsPerRay * 1e-6;
-        const int scale = moved && mView ? std::clamp(int(std::ceil(std::sqrt(fullMs / kMovingFrameMs))), 1, 8) : 1;
-        refreshView(scale);
-    }
-    else if (mView->scale() > 1 && cameraSettled()) {
-        takePendingView(false);
-        if (mView->scale() > 1 && !mPendingView.valid()) startPendingView(k);
+        refreshView();
     }
     if (mImageStale) updateImage();
     if (mReplay) updateTimeline();
@@ -665,6 +625,7 @@ void Viewer::render()
     mLastFrame = now;
     mStats.frameMs.push_back(dt);
     if (mDrag.active && !mDrag.lasso) mStats.paintFrameMs.push_back(dt);
+    if (mPlaying) mStats.playFrameMs.push_back(dt);
     mRecentFrameMs.push_back(dt);
     if (mRecentFrameMs.size() > 30) mRecentFrameMs.pop_front();
     if (mStrokeTime && mLastTick.changedLabels > 0) {

@@ -134,6 +134,9 @@ void printStats(const viewer::ViewerStats& s)
                "strokes; full-resolution view: median {:.1f} ms\n",
                s.paintFrameMs.size(), paintMs, paintMs > 0 ? 1e3 / paintMs : 0.0, viewer::ViewerStats::median(s.latencyMs), s.latencyMs.size(),
                viewer::ViewerStats::median(s.fullViewMs));
+    if (s.playFrameMs.empty()) return;
+    const double playMs = viewer::ViewerStats::median(s.playFrameMs);
+    fmt::print("sequence: {} frames played, median {:.1f} ms/frame ({:.1f} fps)\n", s.playFrameMs.size(), playMs, playMs > 0 ? 1e3 / playMs : 0.0);
 }
 
 } // namespace

@@ -35,6 +35,14 @@ struct ViewFrustum {
         return b >= -0.5 && a <= size - 0.5;
     }
 
+    /// Whether [@a lo, @a hi] / [@a zNear, @a zFar], scaled by @a f and moved by @a c, lies within [0, size).
+    static bool within(double lo, double hi, double zNear, double zFar, double f, double c, int size)
+    {
+        const double a = f * (lo >= 0 ? lo / zFar : lo / zNear) + c;
+        const double b = f * (hi >= 0 ? hi / zNear : hi / zFar) + c;
+        return a >= -0.5 && b < size - 0.5;
+    }
+
     /// Whether any part of the sphere at @a centre (world) of @a radius may be seen.
     bool maySee(const Eigen::Vector3d& centre, double radius) const
     {
@@ -43,6 +51,15 @@ struct ViewFrustum {
         const double zNear = std::max(c.z() - radius, range.min), zFar = c.z() + radius;
         return overlaps(c.x() - radius, c.x() + radius, zNear, zFar, k.fx, k.cx, k.width) &&
                overlaps(c.y() - radius, c.y() + radius, zNear, zFar, k.fy, k.cy, k.height);
+    }
+
+    /// Whether every point of the sphere at @a centre (world) of @a radius is in view (sees()).
+    bool seesAll(const Eigen::Vector3d& centre, double radius) const
+    {
+        const Eigen::Vector3d c = toCamera(centre);
+        const double zNear = c.z() - radius, zFar = c.z() + radius;
+        return zNear >= range.min && zFar <= range.max && within(c.x() - radius, c.x() + radius, zNear, zFar, k.fx, k.cx, k.width) &&
+               within(c.y() - radius, c.y() + radius, zNear, zFar, k.fy, k.cy, k.height);
     }
 
     bool sees(const Eigen::Vector3d& world) const
@@ -113,9 +130,10 @@ struct LeafNeighbourhood {
     }
 };
 
-/// The surface points of one leaf (see the file's comment).
+/// The surface points of one leaf (see the file's comment); @a view tests each point unless
+/// @a allInView (the leaf and the Newton steps out of it lie in view).
 void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccessor& sdf, const ColourLeafT* colour,
-                       const ViewFrustum* view, const Eigen::Vector3d& gridOrigin, double voxel, float band,
+                       const ViewFrustum* view, bool allInView, const Eigen::Vector3d& gridOrigin, double voxel, float band,
                        std::vector<SurfacePoint>& out)
 {
     const LeafNeighbourhood around(leaf, sdf);
@@ -132,7 +150,7 @@ void leafSurfacePoints(const LeafT& leaf, const openvdb::FloatGrid::ConstAccesso
         const Eigen::Vector3d index(ijk.x() - step.x(), ijk.y() - step.y(), ijk.z() - step.z());
         const Eigen::Vector3d world = gridOrigin + voxel * index;
         const Eigen::Vector3d normal = Eigen::Vector3d(g.x(), g.y(), g.z()) / std::sqrt(double(g2));
-        if (view && (normal.dot(view->eye - world) <= 0.0 || !view->sees(world))) continue;
+        if (view && (normal.dot(view->eye - world) <= 0.0 || (!allInView && !view->sees(world)))) continue;
         out.push_back({world.cast<float>(), normal.cast<float>(), ijk, colour ? toRgb8(colour->getValue(n)) : std::array<uint8_t, 3>{}});
     }
 }
@@ -178,8 +196,9 @@ const std::vector<SurfacePoint>& VisibleSurface::collect(const Scene& scene, con
                 for (size_t i = c * internal::kLeavesPerChunk; i < end; ++i) {
                     const LeafT& leaf = leaves.leaf(i);
                     if (view && !view->maySee(leafCentre(leaf), leafRadius)) continue;
+                    const bool allInView = view && view->seesAll(leafCentre(leaf), leafRadius + internal::kMaxStepVoxels * voxel);
                     const internal::ColourLeafT* colourLeaf = colour ? colour->probeConstLeaf(leaf.origin()) : nullptr;
-                    internal::leafSurfacePoints(leaf, sdf, colourLeaf, view, gridOrigin, voxel, band, mChunks[c]);
+                    internal::leafSurfacePoints(leaf, sdf, colourLeaf, view, allInView, gridOrigin, voxel, band, mChunks[c]);
                 }
             }
         },

@@ -93,17 +93,23 @@ void SurfaceView::relink(const Scene& scene)
     mQ.assign(pixels, nullptr);
     mSegment.assign(scene.segment ? pixels : 0, 0);
     if (!scene.labelQ && !scene.segment) return;
+    // The camera in index space (the transform is uniform and axis-aligned: VolumeCheck.h).
+    const openvdb::Vec3d o = scene.indexOrigin();
+    const double toIndex = 1.0 / scene.voxelSize();
+    const Eigen::Matrix3d rotation = mPose.linear() * toIndex;
+    const Eigen::Vector3d eye = (mPose.translation() - Eigen::Vector3d(o.x(), o.y(), o.z())) * toIndex;
     tbb::parallel_for(tbb::blocked_range<int>(0, mLow.height), [&](const tbb::blocked_range<int>& rows) {
         std::optional<openvdb::Int64Grid::ConstAccessor> q;
         std::optional<openvdb::Int32Grid::ConstAccessor> segment;
         if (scene.labelQ) q.emplace(scene.labelQ->getConstAccessor());
         if (scene.segment) segment.emplace(scene.segment->getConstAccessor());
-        for (int v = rows.begin(); v < rows.end(); ++v)
+        for (int v = rows.begin(); v < rows.end(); ++v) {
+            const float* depth = mDepth.ptr<float>(v);
             for (int u = 0; u < mLow.width; ++u) {
-                const float d = mDepth.at<float>(v, u);
+                const double d = depth[u];
                 if (d <= 0) continue;
-                const Eigen::Vector3d p = mPose * Eigen::Vector3d((u - mLow.cx) / mLow.fx * d, (v - mLow.cy) / mLow.fy * d, d);
-                const openvdb::Coord ijk = openvdb::Coord::round(scene.transform()->worldToIndex(openvdb::Vec3d(p.x(), p.y(), p.z())));
+                const Eigen::Vector3d p = eye + rotation * Eigen::Vector3d((u - mLow.cx) / mLow.fx * d, (v - mLow.cy) / mLow.fy * d, d);
+                const openvdb::Coord ijk = openvdb::Coord::round(openvdb::Vec3d(p.x(), p.y(), p.z()));
                 const size_t pixel = size_t(v) * size_t(mLow.width) + size_t(u);
                 if (segment) mSegment[pixel] = std::max(0, segment->getValue(ijk));
                 const openvdb::Int64Tree::LeafNodeType* leaf = q ? q->probeConstLeaf(ijk) : nullptr;
@@ -111,6 +117,7 @@ void SurfaceView::relink(const Scene& scene)
                 const openvdb::Index i = leaf->coordToOffset(ijk);
                 if (leaf->isValueOn(i)) mQ[pixel] = leaf->buffer().data() + i;
             }
+        }
     });
 }
 
