@@ -135,6 +135,11 @@ TEST(ViewerScript, ReplaysASequenceFusingAsItPlaysAndPaintsOnIt)
     ASSERT_TRUE(fused.userLabel) << r.out;
     EXPECT_GT(fused.userLabel->activeVoxelCount(), 0u);
     EXPECT_FALSE(cv::imread((dir.path / "playing.png").string()).empty());
+    // The frames played are timed (fusing, the splatted view and the inset, each).
+    const size_t at = r.out.find("sequence: ");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    EXPECT_GE(std::stoi(r.out.substr(at + 10)), 2) << r.out.substr(at);
+    EXPECT_NE(r.out.find("frames played, median", at), std::string::npos) << r.out.substr(at);
 }
 
 TEST(ViewerScript, ABadEventLineIsAnErrorBeforeAnyWindowOpens)
