@@ -56,7 +56,6 @@ void SurfaceSplat::render(const std::vector<SurfacePoint>& points, const Intrins
                           double voxelSize)
 {
     mCamera = camera;
-    mToWorld = cameraToWorld.linear();
     project(points, cameraToWorld, voxelSize);
     const size_t pixels = size_t(camera.width) * size_t(camera.height);
     if (pixels != mPixels) {

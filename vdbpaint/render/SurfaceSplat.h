@@ -67,7 +67,6 @@ private:
     };
 
     Intrinsics mCamera;
-    Eigen::Matrix3d mToWorld = Eigen::Matrix3d::Identity(); ///< camera-to-world rotation
     std::vector<Eigen::Vector3f> mInCamera, mNormals;
     std::vector<Footprint> mFootprints;
     std::unique_ptr<std::atomic<uint32_t>[]> mNearest; ///< the z-buffer: the nearest depth's bits (no index: only the depth is used)
