@@ -602,7 +602,7 @@ Scene emptyLike(const Scene& scene)
     blank.sdf = scene.sdf->copyWithNewTree();
     blank.weight = scene.weight->copyWithNewTree();
     blank.color = scene.color->copyWithNewTree();
-    blank.label = blank.userLabel = blank.gtLabel = blank.gtInstance = blank.forestLabel = blank.segment = nullptr;
+    blank.label = blank.userLabel = blank.gtLabel = blank.gtInstance = blank.forestLabel = blank.segment = blank.labelSource = nullptr;
     blank.labelQ = nullptr;
     return blank;
 }

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/AtomicFile.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/scene/VolumeCheck.h"
 #include "vdbpaint/scene/internal/VdbLayout.h"
 
@@ -22,13 +23,14 @@ namespace vdbpaint {
 
 namespace {
 /// The Int32 grids of a scene by their names in the file.
-const std::array<std::pair<const char*, openvdb::Int32Grid::Ptr Scene::*>, 6> kLabelGrids{{
+const std::array<std::pair<const char*, openvdb::Int32Grid::Ptr Scene::*>, 7> kLabelGrids{{
     {"label", &Scene::label},
     {"user_label", &Scene::userLabel},
     {"gt_label", &Scene::gtLabel},
     {"gt_instance", &Scene::gtInstance},
     {"forest_label", &Scene::forestLabel},
     {"segment", &Scene::segment},
+    {"label_source", &Scene::labelSource},
 }};
 } // namespace
 
@@ -155,6 +157,13 @@ void Scene::save(const std::filesystem::path& file) const
     openvdb::GridPtrVec grids{sdf, weight, color};
     for (const auto& [name, member] : kLabelGrids)
         if (this->*member) grids.push_back(this->*member);
+    if (label && !labelSource) {
+        // Labels without their provenance (a volume from before label_source): derived, so that
+        // every saved volume with labels has it.
+        Scene derived = *this;
+        ensureLabelSource(derived);
+        grids.push_back(derived.labelSource);
+    }
     if (labelQ) grids.push_back(labelQ);
     meta.insertMeta("vdbpaint_checksum", openvdb::StringMetadata(volumeChecksum(grids)));
     writeVdbAtomically(file, grids, meta);

@@ -8,8 +8,8 @@
 /// - "weight" FloatGrid: accumulated fusion weight (unitless, capped), background 0.
 /// - "color"  Vec3fGrid: RGB in 0..1, background 0.
 /// The three share one topology; operators work leaf by leaf over "sdf" and probe the others.
-/// - "label", "user_label", "gt_label", "gt_instance", "forest_label", "segment" Int32Grid and "label_q"
-///   Int64Grid: see below.
+/// - "label", "user_label", "gt_label", "gt_instance", "forest_label", "segment", "label_source"
+///   Int32Grid and "label_q" Int64Grid: see below.
 /// File metadata: "creator" = "vdbpaint <version>", "vdbpaint_voxel_size", "vdbpaint_truncation",
 /// "vdbpaint_classes" (ClassTable::toText()).
 
@@ -51,6 +51,9 @@ public:
     openvdb::Int32Grid::Ptr gtInstance; ///< "gt_instance": ground-truth instance ids (evaluation only)
     openvdb::Int32Grid::Ptr forestLabel;///< "forest_label": the forest's most probable class (eq. 9 before mean-field)
     openvdb::Int32Grid::Ptr segment;    ///< "segment": surface segment ids, 1.. (segment/SurfaceSegmentation.h); 0 = none
+    /// "label_source": what set each voxel's label, on label's active voxels: 0 none, 1 painted,
+    /// 2 propagated, 3 forest (scene/LabelSource.h keeps it up to date).
+    openvdb::Int32Grid::Ptr labelSource;
     /// "label_q": the mean-field marginals Q, kept between calls (see scene/ClassDistribution.h for
     /// the packing: the top 4 classes of each voxel with 8-bit probabilities in one int64).
     openvdb::Int64Grid::Ptr labelQ;

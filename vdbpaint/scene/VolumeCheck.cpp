@@ -3,6 +3,7 @@
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 #include "vdbpaint/scene/ClassTable.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <fmt/format.h>
@@ -174,7 +175,7 @@ const std::map<std::string, std::string>& expectedTypes()
     static const std::map<std::string, std::string> kTypes = {
         {"sdf", "float"},          {"weight", "float"},      {"color", "vec3s"},        {"label", "int32"},
         {"user_label", "int32"},   {"gt_label", "int32"},    {"gt_instance", "int32"},  {"forest_label", "int32"},
-        {"segment", "int32"},      {"label_q", "int64"},
+        {"segment", "int32"},      {"label_q", "int64"},     {"label_source", "int32"},
     };
     return kTypes;
 }
@@ -195,6 +196,8 @@ void checkValues(const openvdb::GridBase& g, const std::optional<ClassTable>& cl
     } else if (const auto* i = dynamic_cast<const openvdb::Int32Grid*>(&g)) {
         if (isClassGrid(name)) reportBad(*i, [&](int id) { return id != 0 && !known(id); }, unknown, problems);
         else if (name == "segment") reportBad(*i, [](int id) { return id < 0; }, "negative segment ids", problems);
+        else if (name == "label_source")
+            reportBad(*i, [](int s) { return s < 0 || s >= kLabelSourceCount; }, "label sources outside 0..3", problems);
     } else if (const auto* q = dynamic_cast<const openvdb::Int64Grid*>(&g)) {
         reportBad(*q, [&](int64_t packed) {
             const ClassDistribution d = ClassDistribution::unpack(packed);

@@ -14,8 +14,8 @@
 ///   maps through Scene::indexOrigin() and the voxel size), a voxel size vdbpaint accepts, a
 ///   positive finite background; every other grid on the same transform;
 /// - values: sdf and colour finite, weights finite and >= 0, label / user_label / forest_label ids
-///   in the class table, segment ids >= 0, label_q's packed classes in the table with
-///   probabilities summing to at most 1;
+///   in the class table, segment ids >= 0, label_source values 0-3, label_q's packed classes in
+///   the table with probabilities summing to at most 1;
 /// - the checksum: volumes vdbpaint writes carry "vdbpaint_checksum" file metadata, a hash of
 ///   every grid's active topology and values; a grid whose hash differs was damaged after the
 ///   save (VDB itself has no checksum, and most flipped bytes load without error).
