@@ -2,6 +2,7 @@
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/scene/ClassTable.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/scene/Scene.h"
 #include "vdbpaint/scene/VolumeCheck.h"
 #include "vdbpaint/core/Error.h"
@@ -92,6 +93,8 @@ void addInfoCommand(CLI::App& app)
                     fmt::print("      {:>3} {:<16} {:>12}\n", id, info ? info->name : "?", n);
                 }
             }
+            if (labels && g->getName() == "label_source")
+                fmt::print("    label_source: {}\n", describeLabelSources(countLabelSources(*labels)));
             if (g->getName() == "label_q" && g->activeVoxelCount() > 0)
                 fmt::print("    {:.2f} bytes per active voxel\n", double(g->memUsage()) / double(g->activeVoxelCount()));
             total += g->memUsage();

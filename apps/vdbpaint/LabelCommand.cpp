@@ -5,6 +5,7 @@
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/label/Labeling.h"
+#include "vdbpaint/scene/LabelSource.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -72,7 +73,7 @@ void addLabelCommand(CLI::App& app)
     };
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand(
-        "label", "Apply paint/erase/enclose strokes and propagate them with mean-field (writes user_label, label, label_q)");
+        "label", "Apply paint/erase/enclose strokes and propagate them with mean-field (writes user_label, label, label_q, label_source)");
     cmd->add_option("SCENE", args->input, "Scene volume from fuse or import")->required();
     cmd->add_option("--classes", args->classes, "Class table file (id name [r g b] per line); default: the scene's own");
     cmd->add_option("--strokes", args->strokes,
@@ -87,6 +88,7 @@ void addLabelCommand(CLI::App& app)
     cmd->callback([args] {
         checkOutputPath(args->output, {".vdb"}, {args->input, args->classes, args->strokes});
         Scene scene = Scene::load(args->input);
+        LabelSourceTracker provenance(scene);
         if (!args->classes.empty()) scene.classes = ClassTable::read(args->classes);
         // A viewer's session log may add the classes it paints.
         StrokeLines lines = readStrokeLines(args->strokes, scene.classes);
@@ -103,6 +105,8 @@ void addLabelCommand(CLI::App& app)
         });
         bar.finish();
         solver.writeLabels();
+        // What the strokes spread is propagated; labels they left alone keep their source.
+        provenance.update(scene, LabelSource::Propagated);
         scene.save(args->output);
         spdlog::info("{} user-label voxels changed", stats.changedVoxels);
         fmt::print("{}; Q {:.1f} bytes per band voxel; wrote {}\n", describeSolves(stats.solves), solver.qBytesPerVoxel(), args->output);

@@ -8,6 +8,7 @@
 #include "vdbpaint/label/Labeling.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/ForestPrediction.h"
+#include "vdbpaint/scene/LabelSource.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -55,6 +56,8 @@ PredictReport predictScene(Scene& scene, const StreamingForest& forest, PredictA
     const SceneFrame frame = estimateSceneFrame(scene, upOption(args.up));
     const VoxelOrientedPatch features(scene, frame, vopParamsFromLayout(forest.featureLayout()));
     PredictReport report;
+    // Before forest_label is set: a volume without label_source is derived as it was.
+    LabelSourceTracker provenance(scene);
     const openvdb::Int64Grid::Ptr predictions =
         predictBand(scene, features, forest, &report.forest, temperedPrior(forest.classPrior(), args.priorPower));
     scene.forestLabel = predictionLabels(*predictions, scene);
@@ -70,6 +73,8 @@ PredictReport predictScene(Scene& scene, const StreamingForest& forest, PredictA
         report.smoothed = true;
     }
     solver.writeLabels();
+    // The forest's unaries took part in every unpainted voxel's solve.
+    provenance.update(scene, LabelSource::Forest);
     return report;
 }
 
@@ -77,7 +82,7 @@ void addPredictCommand(CLI::App& app)
 {
     auto args = std::make_shared<PredictArgs>();
     CLI::App* cmd = app.add_subcommand("predict", "Label a volume with a trained forest (eq. 9 unaries), then smooth with mean-field "
-                                                  "(writes forest_label, label, label_q)");
+                                                  "(writes forest_label, label, label_q, label_source)");
     cmd->add_option("SCENE", args->input, "Volume from fuse or import (user labels in it are kept)")->required();
     cmd->add_option("--model", args->model, "Forest file from vdbpaint train")->required();
     cmd->add_option("-o,--output", args->output, "Output volume")->required();
@@ -108,7 +113,7 @@ void addPredictCommand(CLI::App& app)
             fmt::print("mean-field: {} after {} iterations, {:.1f} ms per iteration (median)\n",
                        report.meanField.converged ? "converged" : "stopped", report.meanField.iterations, report.meanField.msPerIteration);
         scene.save(args->output);
-        fmt::print("wrote {} (forest_label, label, label_q)\n", args->output);
+        fmt::print("wrote {} (forest_label, label, label_q, label_source)\n", args->output);
     });
 }
 

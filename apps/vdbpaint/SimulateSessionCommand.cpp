@@ -7,6 +7,7 @@
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/SessionCurve.h"
 #include "vdbpaint/eval/SimulatedSession.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/scene/Scene.h"
 
 #include <fmt/format.h>
@@ -125,6 +126,7 @@ void run(Args& a)
     openvdb::Int32Grid::Ptr gt;
     size_t objects = 0;
     Scene scene = loadScene(a, gt, objects);
+    LabelSourceTracker provenance(scene);
     if (a.instances && a.perRound->count() == 0) a.session.perRound = int(objects);
     if (a.instances && a.radius->count() == 0) a.session.radius = 0.5 * scene.voxelSize();
     spdlog::info("{} user, {} rounds of {} dabs of {} m on {} ground-truth voxels{}", userName(a.session.user), a.session.rounds,
@@ -150,7 +152,10 @@ void run(Args& a)
     };
     runSimulatedSession(scene, *gt, a.session, a.meanField, onRound, onStep);
     bar.clear();
-    if (!a.save.empty()) scene.save(a.save);
+    if (!a.save.empty()) {
+        provenance.update(scene, LabelSource::Propagated); // the simulated user's dabs, spread
+        scene.save(a.save);
+    }
     const SessionRound& last = rounds.back();
     if (last.round < a.session.rounds)
         fmt::print("stopped early: {}\n", last.scores.correct == last.scores.evaluated ? "every ground-truth voxel is right"
