@@ -110,7 +110,7 @@ TEST(DccExport, VdbPrintListsTheGridsWithTheirTypes)
         else if (std::regex_match(line, m, std::regex(R"(\s*class: (.+))"))) classes[name] = m[1];
     }
     const std::map<std::string, std::string> expected = {
-        {"surface", "float"}, {"density", "float"}, {"color", "vec3s"}, {"label", "int32"},
+        {"surface", "float"}, {"density", "float"}, {"color", "vec3s"}, {"label", "int32"}, {"label_source", "int32"},
         {"label_color", "vec3s"}, {"prob_chair", "float"}, {"prob_table", "float"}};
     EXPECT_EQ(types, expected) << readText(tmp.path / "print.txt");
     EXPECT_EQ(classes["surface"], "level set");

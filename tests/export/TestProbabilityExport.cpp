@@ -71,7 +71,8 @@ TEST(ProbabilityExport, OneHalfFloatFogGridPerClassInQ)
 
     const auto file = tmp.path / "dcc.vdb";
     const std::vector<std::string> written = exportDccVdb(scene, file);
-    EXPECT_EQ(written, (std::vector<std::string>{"surface", "density", "color", "label", "label_color", "prob_chair", "prob_table", "prob_7"}));
+    EXPECT_EQ(written, (std::vector<std::string>{"surface", "density", "color", "label", "label_source", "label_color", "prob_chair",
+                                                 "prob_table", "prob_7"}));
     auto grids = byName(readVdb(file));
     size_t probGrids = 0;
     for (const auto& [name, g] : grids) probGrids += name.rfind("prob_", 0) == 0;
@@ -110,8 +111,8 @@ TEST(ProbabilityExport, NoMarginalsNoProbabilityGrids)
     TempDir tmp;
     const Scene scene = smallScene();
     const auto file = tmp.path / "dcc.vdb";
-    EXPECT_EQ(exportDccVdb(scene, file), (std::vector<std::string>{"surface", "density", "color", "label", "label_color"}));
+    EXPECT_EQ(exportDccVdb(scene, file), (std::vector<std::string>{"surface", "density", "color", "label", "label_source", "label_color"}));
     const openvdb::GridPtrVecPtr grids = readVdb(file);
-    EXPECT_EQ(grids->size(), 5u);
+    EXPECT_EQ(grids->size(), 6u);
     for (const auto& g : *grids) EXPECT_NE(g->getName().rfind("prob_", 0), 0u) << g->getName();
 }

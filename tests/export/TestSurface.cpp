@@ -181,11 +181,12 @@ TEST(DccExport, GridsAreRegisteredTypesWithStandardNames)
     exportDccVdb(scene, file);
     openvdb::MetaMap::Ptr meta;
     const openvdb::GridPtrVecPtr grids = readVdb(file, &meta);
-    ASSERT_EQ(grids->size(), 5u);
+    ASSERT_EQ(grids->size(), 6u);
     std::map<std::string, openvdb::GridBase::Ptr> byName;
     for (auto& g : *grids) byName[g->getName()] = g;
     ASSERT_TRUE(byName.count("surface") && byName.count("density") && byName.count("color") && byName.count("label"));
-    ASSERT_TRUE(byName.count("label_color"));
+    ASSERT_TRUE(byName.count("label_color") && byName.count("label_source"));
+    EXPECT_EQ(byName["label_source"]->type(), openvdb::Int32Grid::gridType());
     EXPECT_EQ(byName["label_color"]->type(), openvdb::Vec3SGrid::gridType());
     EXPECT_EQ(byName["surface"]->type(), openvdb::FloatGrid::gridType());
     EXPECT_EQ(byName["surface"]->getGridClass(), openvdb::GRID_LEVEL_SET);

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/export/Surface.h"
 #include "vdbpaint/scene/ClassDistribution.h"
+#include "vdbpaint/scene/LabelSource.h"
 
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
@@ -58,6 +59,19 @@ std::vector<openvdb::FloatGrid::Ptr> probabilityGrids(const Scene& scene)
         grids[c] = grid;
     });
     return grids;
+}
+
+/// The label_source grid of dccGrids(): the scene's provenance (derived when it has labels and
+/// none) on every observed voxel, 0 (none) where nothing is labelled, as "label" is.
+openvdb::Int32Grid::Ptr labelSourceGrid(const Scene& scene)
+{
+    Scene derived = scene; // shares the grids
+    ensureLabelSource(derived);
+    openvdb::Int32Grid::Ptr source = derived.labelSource ? derived.labelSource->deepCopy() : openvdb::Int32Grid::create(0);
+    source->tree().topologyUnion(scene.sdf->tree());
+    source->setTransform(scene.transform()->copy());
+    source->setName("label_source");
+    return source;
 }
 
 /// An 8-bit RGB colour as 0..1 floats.
@@ -131,7 +145,7 @@ openvdb::GridPtrVec dccGrids(const Scene& scene)
     label->setTransform(scene.transform()->copy());
     label->setName("label");
 
-    openvdb::GridPtrVec grids{surface, density, color, label, labelColorGrid(*label, scene.classes)};
+    openvdb::GridPtrVec grids{surface, density, color, label, labelSourceGrid(scene), labelColorGrid(*label, scene.classes)};
     if (scene.labelQ)
         for (auto& prob : probabilityGrids(scene)) grids.push_back(prob);
     return grids;

@@ -9,6 +9,8 @@
 ///   surface, empty beyond (a shell: a scan's flood-filled inside is unbounded).
 /// - "color"   Vec3fGrid: RGB 0..1 on the observed voxels.
 /// - "label"   Int32Grid: class id per observed voxel, 0 = unlabeled (all 0 until labels exist).
+/// - "label_source" Int32Grid: what set each observed voxel's label (scene/LabelSource.h: 0 none,
+///   1 painted, 2 propagated, 3 forest), all 0 until labels exist.
 /// - "label_color" Vec3SGrid: the class's display colour (ClassTable::colorOf, RGB 0..1) on each
 ///   voxel with a label other than 0; the others inactive, background 0. For DCC shading: "label"
 ///   must be read nearest-neighbour, while colours may be interpolated.
@@ -31,8 +33,8 @@ struct DccExportOptions {
     std::string compression = "blosc"; ///< blosc | zip | none
 };
 
-/// Builds the DCC grids of @a scene (surface, density, color, label, label_color, then prob_* by
-/// class id).
+/// Builds the DCC grids of @a scene (surface, density, color, label, label_source, label_color,
+/// then prob_* by class id).
 openvdb::GridPtrVec dccGrids(const Scene& scene);
 
 /// Writes dccGrids() to @a file atomically and returns the names of the grids written, in order.
