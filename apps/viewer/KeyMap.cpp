@@ -73,6 +73,8 @@ const std::vector<KeyBinding>& Viewer::keyMap()
         {false, {"g"}, "g", "next paint suggestion (where labels are unsure)",
          [](Viewer& v, const KeyEvent&) { v.nextSuggestion(); }},
         {false, {"m"}, "m", "segments view on/off (surface segments in colour)", [](Viewer& v, const KeyEvent&) { v.toggleSegmentsView(); }},
+        {false, {"o"}, "o", "provenance view on/off (painted, propagated, forest)",
+         [](Viewer& v, const KeyEvent&) { v.toggleProvenanceView(); }},
         {false, {"b"}, "b", "snap brush on/off (paints whole segments)", [](Viewer& v, const KeyEvent&) { v.toggleSnapBrush(); }},
         {true, {"n"}, "ctrl+n", "new class (type its name, Return)",
          [](Viewer& v, const KeyEvent&) {
@@ -179,7 +181,7 @@ void Viewer::nextClass(int step)
 
 void Viewer::cycleDisplay()
 {
-    // From the segments view, c returns to the colour.
+    // From the segments and provenance views, c returns to the colour.
     mDisplay = mDisplay == DisplayMode::Colour ? DisplayMode::Labels : mDisplay == DisplayMode::Labels ? DisplayMode::Blend : DisplayMode::Colour;
     mImageStale = true;
 }

@@ -1,11 +1,13 @@
 // The viewer's painting aids: where to paint next (paint suggestions from Q's uncertainty), the
-// surface segments shown in colour, and the snap brush that paints whole segments.
+// surface segments shown in colour, the provenance of the labels (painted, propagated, forest)
+// shown in colour, and the snap brush that paints whole segments.
 #include "viewer/Viewer.h"
 
 #include "vdbpaint/label/SegmentPaint.h"
 #include "vdbpaint/segment/SurfaceSegmentation.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 
@@ -21,6 +23,7 @@ constexpr size_t kSuggestionCount = 10;
 void Viewer::labelsChanged()
 {
     ++mLabelGeneration;
+    mProvenanceStale = true;
     updateSuggestionMarkers(std::nullopt); // they were found for the labels before
 }
 
@@ -105,8 +108,42 @@ void Viewer::toggleSegmentsView()
         return;
     }
     if (!ensureSegments()) return;
-    mDisplayBeforeSegments = mDisplay;
+    if (mDisplay != DisplayMode::Provenance) mDisplayBeforeSegments = mDisplay;
     mDisplay = DisplayMode::Segments;
+    mImageStale = true;
+}
+
+void Viewer::toggleProvenanceView()
+{
+    if (mDisplay == DisplayMode::Provenance) {
+        mDisplay = mDisplayBeforeSegments;
+        mImageStale = true;
+        return;
+    }
+    if (mDisplay != DisplayMode::Segments) mDisplayBeforeSegments = mDisplay;
+    mDisplay = DisplayMode::Provenance;
+    showProvenance();
+}
+
+void Viewer::showProvenance()
+{
+    const auto start = Clock::now();
+    mSession->updateLabelSources();
+    const Scene& scene = mSession->scene();
+    mSourceCounts = scene.labelSource ? countLabelSources(*scene.labelSource) : LabelSourceCounts{};
+    if (mView) mView->relink(scene);
+    mProvenanceStale = false;
+    mProvenanceShown = Clock::now();
+    mImageStale = mTextDirty = true;
+    spdlog::debug("provenance updated in {:.1f} ms", msSince(start));
+}
+
+void Viewer::setDisplay(DisplayMode mode)
+{
+    if (mode == mDisplay) return;
+    if (mode == DisplayMode::Segments) return toggleSegmentsView();
+    if (mode == DisplayMode::Provenance) return toggleProvenanceView();
+    mDisplay = mode;
     mImageStale = true;
 }
 

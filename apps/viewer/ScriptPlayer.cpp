@@ -48,6 +48,10 @@ void Viewer::runEvent(const ScriptEvent& e)
     case Kind::Key: scriptKey(e); break;
     case Kind::Type: scriptType(e); break;
     case Kind::Mode: setMode(parseMode(e.text)); break;
+    case Kind::Display:
+        setDisplay(parseDisplayMode(e.text));
+        frame();
+        break;
     case Kind::Radius: mBrushRadius = e.value; break;
     case Kind::Wait: scriptWait(e.value); break;
     case Kind::Screenshot: screenshot(e.file); break;

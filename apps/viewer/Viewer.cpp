@@ -234,6 +234,7 @@ void Viewer::exportDcc()
 {
     const std::filesystem::path target = std::filesystem::path(mOptions.save).replace_extension(".dcc.vdb");
     try {
+        mSession->updateLabelSources(); // the labels and their sources as shown
         const auto grids = exportDccVdb(mSession->scene(), target);
         message(fmt::format("exported {} ({} grids) for Houdini/Blender", target.string(), grids.size()));
     }
@@ -382,6 +383,11 @@ void Viewer::frame()
     if (mLastTick.topologyChanged && mView) mView->relink(mSession->scene());
     if (mLastTick.topologyChanged) labelsChanged(); // a prediction arrived, or the solver re-read the volume
     if (mLastTick.qChanged) mImageStale = true;
+    if (mLastTick.changedLabels > 0) mProvenanceStale = true;
+    // The provenance view follows the labels, at most once a second and not during a drag (an
+    // update reads the whole band).
+    if (mDisplay == DisplayMode::Provenance && mProvenanceStale && !mDrag.active && msSince(mProvenanceShown) > 1000.0)
+        showProvenance();
     if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && !mReplay && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes)
         save(true);
     // An idle window is not redrawn: llvmpipe would spend a core on it.

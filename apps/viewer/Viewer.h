@@ -155,6 +155,14 @@ private:
     /// Turns to the next cached suggestion and says why; @a note is added to the message.
     void showNextSuggestion(const std::string& note);
     void toggleSegmentsView();
+    /// The provenance view on/off: what set each label (painted, propagated, forest, none).
+    void toggleProvenanceView();
+    /// Brings scene.labelSource up to date (PaintSession::updateLabelSources), relinks the view
+    /// to it and counts the voxels per source for the status line.
+    void showProvenance();
+    /// A display mode by name (the scripted `display` event): segments and provenance as their
+    /// keys turn them on.
+    void setDisplay(DisplayMode mode);
     void toggleSnapBrush();
     /// Makes scene.segment (default SegmentationParams) when it is missing or stale; false, with
     /// a message, when it cannot.
@@ -261,7 +269,10 @@ private:
     bool mLassoTool = false;
     bool mSnapBrush = false;
     bool mSegmentsStale = false; ///< the volume grew (fusion) since scene.segment was made
-    DisplayMode mDisplayBeforeSegments = DisplayMode::Blend;
+    DisplayMode mDisplayBeforeSegments = DisplayMode::Blend; ///< what the segments or provenance view returns to
+    bool mProvenanceStale = true;      ///< labels changed since the provenance view was last updated
+    Clock::time_point mProvenanceShown;
+    LabelSourceCounts mSourceCounts;   ///< at that update
     std::optional<std::vector<Suggestion>> mSuggestions; ///< cached while the labels stay as they were
     std::future<std::vector<Suggestion>> mSuggesting;    ///< being found on a worker thread
     size_t mNextSuggestion = 0;

@@ -55,6 +55,7 @@ const char* displayName(DisplayMode m)
     case DisplayMode::Labels: return "labels";
     case DisplayMode::Blend: return "labels over colour";
     case DisplayMode::Segments: return "segments";
+    case DisplayMode::Provenance: return "provenance";
     }
     return "?";
 }
@@ -562,6 +563,7 @@ std::string Viewer::statusLines() const
     const double frameMs = ViewerStats::median(std::vector<double>(mRecentFrameMs.begin(), mRecentFrameMs.end()));
     status += fmt::format("\n{:.0f} fps | mean-field {} steps, {:.1f} ms/step | {} voxels", frameMs > 0 ? 1e3 / frameMs : 0.0,
                           mLastTick.steps, mLastTick.msPerStep, scene.activeVoxelCount());
+    if (mDisplay == DisplayMode::Provenance) status += "\nprovenance: " + describeLabelSources(mSourceCounts);
     if (mSession->trainingUpdates() || mSession->mode() != SessionMode::Annotate)
         status += fmt::format("\nforest: {} updates, {} samples | predictions applied: {}", mSession->trainingUpdates(),
                               mSession->trainingSamples(), mSession->predictionsApplied());
@@ -587,12 +589,31 @@ std::string Viewer::trackingStatus() const
     return status + fmt::format(" | {} lost, {} without depth", report.lost, report.withoutDepth) + reason;
 }
 
-/// The legend: the classes the number keys reach, and the current one.
+namespace {
+struct LegendEntry {
+    std::string text;
+    std::array<uint8_t, 3> colour;
+    bool bold = false;
+};
+} // namespace
+
+/// The legend: the classes the number keys reach, and the current one; in the provenance view,
+/// the four sources in their colours.
 void Viewer::updateLegend()
 {
-    std::vector<const ClassInfo*> shown;
-    for (const ClassInfo& c : mSession->scene().classes.classes())
-        if (c.id != 0 && (shown.size() < 9 || c.id == mClass)) shown.push_back(&c);
+    std::vector<LegendEntry> shown;
+    if (mDisplay == DisplayMode::Provenance)
+        for (const LabelSource s : {LabelSource::Painted, LabelSource::Propagated, LabelSource::Forest, LabelSource::None})
+            shown.push_back({fmt::format("  {:<11}{:>9}", labelSourceName(s), mSourceCounts.of(s)), labelSourceColour(s)});
+    else {
+        size_t keys = 0;
+        for (const ClassInfo& c : mSession->scene().classes.classes()) {
+            if (c.id == 0 || (keys >= 9 && c.id != mClass)) continue;
+            const std::string key = keys < 9 ? std::to_string(++keys) : " ";
+            shown.push_back({fmt::format("{}{} {:<14}{}", c.id == mClass ? ">" : " ", key, c.name, mHidden[size_t(c.id)] ? " (hidden)" : ""),
+                             c.color, c.id == mClass});
+        }
+    }
     while (mLegend.size() < shown.size()) {
         auto t = textActor();
         t->GetTextProperty()->SetBackgroundColor(0.1, 0.1, 0.1);
@@ -605,13 +626,11 @@ void Viewer::updateLegend()
             mLegend[i]->VisibilityOff();
             continue;
         }
-        const ClassInfo& c = *shown[i];
-        const std::string key = i < 9 ? std::to_string(i + 1) : " ";
-        const std::string text = fmt::format("{}{} {:<14}{}", c.id == mClass ? ">" : " ", key, c.name, mHidden[size_t(c.id)] ? " (hidden)" : "");
-        if (const char* now = mLegend[i]->GetInput(); now && text == now) continue;
-        setText(mLegend[i], text);
-        mLegend[i]->GetTextProperty()->SetColor(c.color[0] / 255.0, c.color[1] / 255.0, c.color[2] / 255.0);
-        mLegend[i]->GetTextProperty()->SetBold(c.id == mClass);
+        const LegendEntry& e = shown[i];
+        if (const char* now = mLegend[i]->GetInput(); now && e.text == now && mLegend[i]->GetVisibility()) continue;
+        setText(mLegend[i], e.text);
+        mLegend[i]->GetTextProperty()->SetColor(e.colour[0] / 255.0, e.colour[1] / 255.0, e.colour[2] / 255.0);
+        mLegend[i]->GetTextProperty()->SetBold(e.bold);
         mLegend[i]->VisibilityOn();
     }
 }

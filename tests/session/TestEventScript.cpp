@@ -1,4 +1,5 @@
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/EventScript.h"
 
 #include <gtest/gtest.h>
@@ -39,6 +40,21 @@ TEST(EventScript, ParsesEveryEvent)
     EXPECT_DOUBLE_EQ(events[7].value, 0.04);
     EXPECT_EQ(events[9].file, std::filesystem::path("/base/shot.png"));
     EXPECT_EQ(events[10].file, std::filesystem::path("/abs/pose.txt"));
+}
+
+TEST(EventScript, DisplayEventsNameTheFiveDisplays)
+{
+    const auto events = parse("display provenance\ndisplay colour\ndisplay labels\ndisplay blend\ndisplay segments\n");
+    ASSERT_EQ(events.size(), 5u);
+    EXPECT_EQ(events[0].kind, ScriptEvent::Kind::Display);
+    EXPECT_EQ(events[0].text, "provenance");
+    for (const ScriptEvent& e : events) EXPECT_EQ(displayModeName(parseDisplayMode(e.text)), e.text);
+    EXPECT_EQ(parseDisplayMode("provenance"), DisplayMode::Provenance);
+    EXPECT_NE(errorOf("class 1\ndisplay sources\n").find("ev.txt:2: unknown display 'sources' (colour, labels, blend, segments or provenance)"),
+              std::string::npos)
+        << errorOf("class 1\ndisplay sources\n");
+    EXPECT_NE(errorOf("display\n").find("ev.txt:1"), std::string::npos);
+    EXPECT_NE(errorOf("jump\n").find("display"), std::string::npos) << "the list of events names it";
 }
 
 TEST(EventScript, ReplayStepsAndSeeksParse)

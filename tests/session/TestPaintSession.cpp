@@ -5,6 +5,7 @@
 #include "vdbpaint/label/SegmentPaint.h"
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/scene/ClassDistribution.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/session/PaintSession.h"
 
 #include <gtest/gtest.h>
@@ -183,6 +184,56 @@ TEST(PaintSession, TrainsInTheBackgroundThenPredictsWhatNobodyPainted)
     // The forest tells the halves apart by colour, far from the dabs.
     EXPECT_EQ(session.scene().forestLabel->tree().getValue(openvdb::Coord(-35, 35, 0)), 1);
     EXPECT_EQ(session.scene().forestLabel->tree().getValue(openvdb::Coord(35, -35, 0)), 2);
+}
+
+// Provenance in a session: a dab and what mean-field spreads from it are painted and propagated;
+// the labels a prediction changes in predict mode are forest, the others keep their source; a
+// save writes the grid. The mean-field's background cost is raised so that the dabs spread only
+// near themselves and the forest has unlabelled voxels to label.
+TEST(PaintSession, KeepsTheProvenanceOfItsLabelsPerMode)
+{
+    TempDir dir;
+    SessionParams params;
+    params.up = Eigen::Vector3f(0, 0, -1);
+    params.forest.trees = 4;
+    params.perClass = 300;
+    params.meanField.thetaBackground = 1.0;
+    PaintSession session(slabScene(), params);
+    ASSERT_TRUE(session.applyStroke(paintAt(1, {{-0.3, -0.3, 0.0}}, 0.03)));
+    ASSERT_TRUE(session.applyStroke(paintAt(2, {{0.3, 0.3, 0.0}}, 0.03)));
+    while (session.tick(50.0).steps > 0) {}
+    session.updateLabelSources();
+    const Scene& scene = session.scene();
+    ASSERT_TRUE(scene.labelSource);
+    const LabelSourceCounts painted = countLabelSources(*scene.labelSource);
+    EXPECT_GT(painted.of(LabelSource::Painted), 0u);
+    EXPECT_GT(painted.of(LabelSource::None), 0u) << "raise thetaBackground: the dabs covered the slab";
+    EXPECT_EQ(painted.of(LabelSource::Forest), 0u);
+    const openvdb::Int32Grid::Ptr labelsBefore = scene.label->deepCopy();
+    const openvdb::Int32Grid::Ptr sourcesBefore = scene.labelSource->deepCopy();
+
+    session.setMode(SessionMode::Train);
+    ASSERT_TRUE(tickUntil(session, [&] { return session.trainingUpdates() >= 3; })) << "training never published";
+    session.setMode(SessionMode::Predict);
+    ASSERT_TRUE(tickUntil(session, [&] { return session.predictionsApplied() >= 1; })) << "no prediction arrived";
+    while (session.tick(50.0).steps > 0) {}
+    session.save(dir.path / "s.vdb");
+    const Scene saved = Scene::load(dir.path / "s.vdb");
+    ASSERT_TRUE(saved.labelSource);
+    const LabelSourceCounts after = countLabelSources(*saved.labelSource);
+    EXPECT_GT(after.of(LabelSource::Forest), 0u);
+    EXPECT_EQ(after.of(LabelSource::Painted), painted.of(LabelSource::Painted)) << "the dabs stay the user's";
+    const auto label0 = labelsBefore->getConstAccessor();
+    const auto source0 = sourcesBefore->getConstAccessor();
+    const auto source = saved.labelSource->getConstAccessor();
+    size_t wrong = 0;
+    for (auto it = saved.label->cbeginValueOn(); it; ++it) {
+        const int32_t s = source.getValue(it.getCoord()), was = source0.getValue(it.getCoord());
+        const bool changed = label0.getValue(it.getCoord()) != *it;
+        if (was == int32_t(LabelSource::Painted)) wrong += s != was;
+        else if (*it != 0) wrong += changed ? s != int32_t(LabelSource::Forest) : s != was;
+    }
+    EXPECT_EQ(wrong, 0u);
 }
 
 TEST(PaintSession, ModeNamesParseAndBadOnesAreErrors)

@@ -1,13 +1,18 @@
 #include "vdbpaint/render/SurfaceView.h"
 
+#include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/Palette.h"
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/scene/ClassDistribution.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/scene/SdfGradient.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -92,7 +97,8 @@ void SurfaceView::relink(const Scene& scene)
     const size_t pixels = size_t(mLow.width) * size_t(mLow.height);
     mQ.assign(pixels, nullptr);
     mSegment.assign(scene.segment ? pixels : 0, 0);
-    if (!scene.labelQ && !scene.segment) return;
+    mSource.assign(scene.labelSource ? pixels : 0, 0);
+    if (!scene.labelQ && !scene.segment && !scene.labelSource) return;
     // The camera in index space (the transform is uniform and axis-aligned: VolumeCheck.h).
     const openvdb::Vec3d o = scene.indexOrigin();
     const double toIndex = 1.0 / scene.voxelSize();
@@ -100,9 +106,10 @@ void SurfaceView::relink(const Scene& scene)
     const Eigen::Vector3d eye = (mPose.translation() - Eigen::Vector3d(o.x(), o.y(), o.z())) * toIndex;
     tbb::parallel_for(tbb::blocked_range<int>(0, mLow.height), [&](const tbb::blocked_range<int>& rows) {
         std::optional<openvdb::Int64Grid::ConstAccessor> q;
-        std::optional<openvdb::Int32Grid::ConstAccessor> segment;
+        std::optional<openvdb::Int32Grid::ConstAccessor> segment, source;
         if (scene.labelQ) q.emplace(scene.labelQ->getConstAccessor());
         if (scene.segment) segment.emplace(scene.segment->getConstAccessor());
+        if (scene.labelSource) source.emplace(scene.labelSource->getConstAccessor());
         for (int v = rows.begin(); v < rows.end(); ++v) {
             const float* depth = mDepth.ptr<float>(v);
             for (int u = 0; u < mLow.width; ++u) {
@@ -112,6 +119,7 @@ void SurfaceView::relink(const Scene& scene)
                 const openvdb::Coord ijk = openvdb::Coord::round(openvdb::Vec3d(p.x(), p.y(), p.z()));
                 const size_t pixel = size_t(v) * size_t(mLow.width) + size_t(u);
                 if (segment) mSegment[pixel] = std::max(0, segment->getValue(ijk));
+                if (source) mSource[pixel] = uint8_t(std::clamp(source->getValue(ijk), 0, kLabelSourceCount - 1));
                 const openvdb::Int64Tree::LeafNodeType* leaf = q ? q->probeConstLeaf(ijk) : nullptr;
                 if (!leaf) continue;
                 const openvdb::Index i = leaf->coordToOffset(ijk);
@@ -129,47 +137,70 @@ cv::Mat SurfaceView::compose(const Scene& scene, DisplayMode mode, const std::bi
         const std::array<uint8_t, 3> c = info ? info->color : defaultClassColor(id);
         palette[id] = cv::Vec3b(c[0], c[1], c[2]);
     }
+    std::array<cv::Vec3b, kLabelSourceCount> sourceColours;
+    for (int s = 0; s < kLabelSourceCount; ++s) {
+        const std::array<uint8_t, 3> c = labelSourceColour(static_cast<LabelSource>(s));
+        sourceColours[size_t(s)] = cv::Vec3b(c[0], c[1], c[2]);
+    }
+    const cv::Vec3b grey(kUnlabelledGrey, kUnlabelledGrey, kUnlabelledGrey);
+    const auto shaded = [](const cv::Vec3b& c, int s) {
+        return cv::Vec3b(uint8_t(c[0] * s / 255), uint8_t(c[1] * s / 255), uint8_t(c[2] * s / 255));
+    };
     cv::Mat out(mCamera.height, mCamera.width, CV_8UC3);
     tbb::parallel_for(tbb::blocked_range<int>(0, mCamera.height, 16), [&](const tbb::blocked_range<int>& rows) {
         for (int v = rows.begin(); v < rows.end(); ++v) {
             const int lv = v / mScale;
+            const size_t rowStart = size_t(lv) * size_t(mLow.width);
             cv::Vec3b* row = out.ptr<cv::Vec3b>(v);
             const float* depth = mDepth.ptr<float>(lv);
             const cv::Vec3b* colour = mColour.ptr<cv::Vec3b>(lv);
             const uint8_t* shade = mShade.ptr<uint8_t>(lv);
-            const int64_t* const* q = mQ.data() + size_t(lv) * size_t(mLow.width);
-            const int32_t* segment = mSegment.empty() ? nullptr : mSegment.data() + size_t(lv) * size_t(mLow.width);
+            const int64_t* const* q = mQ.data() + rowStart;
+            const int32_t* segment = mSegment.empty() ? nullptr : mSegment.data() + rowStart;
+            const uint8_t* source = mSource.empty() ? nullptr : mSource.data() + rowStart;
             for (int u = 0; u < mCamera.width; ++u) {
                 const int lu = u / mScale;
-                if (depth[lu] <= 0) {
-                    row[u] = kBackdrop;
-                    continue;
-                }
-                if (mode == DisplayMode::Segments) {
-                    const int32_t sid = segment ? segment[lu] : 0;
-                    const cv::Vec3b c = sid > 0 ? segmentColour(sid) : cv::Vec3b(kUnlabelledGrey, kUnlabelledGrey, kUnlabelledGrey);
-                    const int s = shade[lu];
-                    row[u] = cv::Vec3b(uint8_t(c[0] * s / 255), uint8_t(c[1] * s / 255), uint8_t(c[2] * s / 255));
-                    continue;
-                }
-                int id = 0;
-                if (mode != DisplayMode::Colour && q[lu]) id = std::max(0, ClassDistribution::unpack(*q[lu]).top());
-                const bool labelled = id > 0 && !hidden[size_t(id)];
                 const int s = shade[lu];
-                if (mode == DisplayMode::Labels) {
-                    const cv::Vec3b c = labelled ? palette[size_t(id)] : cv::Vec3b(kUnlabelledGrey, kUnlabelledGrey, kUnlabelledGrey);
-                    row[u] = cv::Vec3b(uint8_t(c[0] * s / 255), uint8_t(c[1] * s / 255), uint8_t(c[2] * s / 255));
+                if (depth[lu] <= 0) row[u] = kBackdrop;
+                else if (mode == DisplayMode::Segments) {
+                    const int32_t sid = segment ? segment[lu] : 0;
+                    row[u] = shaded(sid > 0 ? segmentColour(sid) : grey, s);
                 }
-                else if (mode == DisplayMode::Blend && labelled) {
-                    const cv::Vec3b c = palette[size_t(id)], f = colour[lu];
-                    row[u] = cv::Vec3b(uint8_t((f[0] + c[0] * s / 255) / 2), uint8_t((f[1] + c[1] * s / 255) / 2),
-                                       uint8_t((f[2] + c[2] * s / 255) / 2));
+                else if (mode == DisplayMode::Provenance) row[u] = shaded(sourceColours[source ? source[lu] : 0], s);
+                else {
+                    int id = 0;
+                    if (mode != DisplayMode::Colour && q[lu]) id = std::max(0, ClassDistribution::unpack(*q[lu]).top());
+                    const bool labelled = id > 0 && !hidden[size_t(id)];
+                    if (mode == DisplayMode::Labels) row[u] = shaded(labelled ? palette[size_t(id)] : grey, s);
+                    else if (mode == DisplayMode::Blend && labelled) {
+                        const cv::Vec3b c = shaded(palette[size_t(id)], s), f = colour[lu];
+                        row[u] = cv::Vec3b(uint8_t((f[0] + c[0]) / 2), uint8_t((f[1] + c[1]) / 2), uint8_t((f[2] + c[2]) / 2));
+                    }
+                    else row[u] = colour[lu];
                 }
-                else row[u] = colour[lu];
             }
         }
     });
     return out;
+}
+
+const char* displayModeName(DisplayMode mode)
+{
+    switch (mode) {
+    case DisplayMode::Colour: return "colour";
+    case DisplayMode::Labels: return "labels";
+    case DisplayMode::Blend: return "blend";
+    case DisplayMode::Segments: return "segments";
+    case DisplayMode::Provenance: return "provenance";
+    }
+    return "?";
+}
+
+DisplayMode parseDisplayMode(const std::string& name)
+{
+    for (DisplayMode m : {DisplayMode::Colour, DisplayMode::Labels, DisplayMode::Blend, DisplayMode::Segments, DisplayMode::Provenance})
+        if (name == displayModeName(m)) return m;
+    throw InputError(fmt::format("unknown display '{}' (colour, labels, blend, segments or provenance)", name));
 }
 
 std::optional<Eigen::Vector3d> SurfaceView::pick(double u, double v) const

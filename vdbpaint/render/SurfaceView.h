@@ -13,7 +13,8 @@
 ///
 /// Per pixel it keeps the fused colour, a Lambert shade from the surface normal, the depth, a
 /// pointer to the voxel's packed Q value (scene.labelQ) nearest to the hit and that voxel's
-/// segment id (scene.segment, when the scene has one): compose() reads the current MPM class
+/// segment id (scene.segment, when the scene has one) and label source (scene.labelSource, likewise,
+/// as it was at the last relink()): compose() reads the current MPM class
 /// (eq. 13) through the pointer, so recolouring costs one load per pixel. The pointers
 /// stay valid while the topology of scene.labelQ is unchanged; after fusion, a solver refresh or
 /// anything else that may add or remove Q leaves, call relink().
@@ -35,8 +36,14 @@ enum class DisplayMode {
     Colour, ///< the fused colour
     Labels, ///< class colours (shaded); unlabelled voxels in grey
     Blend,  ///< class colours blended half over the colour; unlabelled voxels in colour
-    Segments///< one colour per surface segment (scene.segment, shaded); voxels without one in grey
+    Segments,  ///< one colour per surface segment (scene.segment, shaded); voxels without one in grey
+    Provenance ///< what set each label (scene.labelSource, scene/LabelSource.h), one colour per source, shaded
 };
+
+/// "colour", "labels", "blend", "segments", "provenance" (the names of scripted `display` events).
+const char* displayModeName(DisplayMode mode);
+/// The mode named @a name as displayModeName() writes it. @throw InputError for any other name.
+DisplayMode parseDisplayMode(const std::string& name);
 
 class SurfaceView {
 public:
@@ -58,8 +65,8 @@ public:
     /// Pixels that see the surface.
     size_t surfacePixels() const { return mSurfacePixels; }
 
-    /// Re-resolves the per-pixel Q pointers and segment ids (after scene.labelQ changed topology,
-    /// or scene.segment was made).
+    /// Re-resolves the per-pixel Q pointers, segment ids and label sources (after scene.labelQ
+    /// changed topology, scene.segment was made, or scene.labelSource was updated).
     void relink(const Scene& scene);
 
     /// The full-size RGB image: @a mode over the surface, black elsewhere. Classes set in
@@ -97,6 +104,7 @@ private:
     cv::Mat mShade;  ///< CV_8UC1 at mLow, Lambert shade 0..255
     std::vector<const int64_t*> mQ; ///< at mLow, row-major; nullptr where no Q
     std::vector<int32_t> mSegment;  ///< at mLow, row-major, 0 where none; empty without scene.segment
+    std::vector<uint8_t> mSource;   ///< at mLow, row-major, LabelSource values; empty without scene.labelSource
 };
 
 } // namespace vdbpaint

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/TextInput.h"
+#include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/SessionMode.h"
 
 #include <fmt/format.h>
@@ -92,11 +93,12 @@ std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& s
             e.kind = Kind::Type;
             for (size_t i = 0; i < args.size(); ++i) e.text += (i ? " " : "") + args[i];
         }
-        else if (keyword == "mode") {
+        else if (keyword == "mode" || keyword == "display") {
             expect(1);
-            e.kind = Kind::Mode;
+            e.kind = keyword == "mode" ? Kind::Mode : Kind::Display;
             try {
-                parseMode(args[0]);
+                if (e.kind == Kind::Mode) parseMode(args[0]);
+                else parseDisplayMode(args[0]);
             }
             catch (const InputError& err) {
                 throw InputError(fmt::format("{}: {}", where, err.what()));
@@ -120,8 +122,8 @@ std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& s
         else if (keyword == "step" || keyword == "seek")
             parseReplayEvent(keyword, args, where, e);
         else
-            throw InputError(fmt::format("{}: unknown event '{}' (class, paint, erase, lasso, key, type, mode, radius, wait, "
-                                         "screenshot, camera, step, seek)",
+            throw InputError(fmt::format("{}: unknown event '{}' (class, paint, erase, lasso, key, type, mode, display, "
+                                         "radius, wait, screenshot, camera, step, seek)",
                                          where, keyword));
         events.push_back(std::move(e));
     }

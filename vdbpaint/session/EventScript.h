@@ -12,6 +12,8 @@
 /// - `key <name>`: a key press, e.g. `space`, `n`, `bracketright`, `ctrl+z`, `Return`.
 /// - `type <text>`: types the characters of @a text (e.g. a new class name after `key ctrl+n`).
 /// - `mode annotate|train|predict`.
+/// - `display colour|labels|blend|segments|provenance`: what the surface shows (as the keys `c`,
+///   `m` and `o` choose it).
 /// - `radius <metres>`: the brush radius.
 /// - `wait <ms>`: keeps rendering for that long, so propagation and training run.
 /// - `screenshot <FILE.png>`: writes the window (relative paths: against the events file's folder).
@@ -29,11 +31,11 @@
 namespace vdbpaint {
 
 struct ScriptEvent {
-    enum class Kind { Class, Paint, Erase, Lasso, Key, Type, Mode, Radius, Wait, Screenshot, Camera, Step, Seek };
+    enum class Kind { Class, Paint, Erase, Lasso, Key, Type, Mode, Display, Radius, Wait, Screenshot, Camera, Step, Seek };
     Kind kind = Kind::Wait;
     int classId = 0;                      ///< Class
     std::vector<Eigen::Vector2d> pixels;  ///< Paint, Erase, Lasso
-    std::string text;                     ///< Key (name), Type, Mode (name)
+    std::string text;                     ///< Key (name), Type, Mode (name), Display (name)
     double value = 0.0;                   ///< Radius (metres), Wait (ms), Step (events), Seek (event; -1: the end)
     std::filesystem::path file;           ///< Screenshot, Camera (resolved against the file's folder)
     int line = 0;
@@ -45,7 +47,7 @@ constexpr double kMaxWaitMs = 3.6e6;
 
 /// @param source names the input in errors ("<source>:<line>: <problem>").
 /// @throw InputError for an unknown event, a wrong number of values, a non-numeric or negative
-/// value, a lasso with fewer than 3 points, an unknown mode.
+/// value, a lasso with fewer than 3 points, an unknown mode or display.
 std::vector<ScriptEvent> parseEventScript(std::istream& in, const std::string& source, const std::filesystem::path& baseDir);
 /// @throw InputError naming the file when it cannot be read or a line is bad.
 std::vector<ScriptEvent> readEventScript(const std::filesystem::path& file);

@@ -45,7 +45,8 @@ double msSince(std::chrono::steady_clock::time_point start)
 } // namespace
 
 PaintSession::PaintSession(Scene scene, const SessionParams& params)
-    : mScene(std::move(scene)), mParams(params), mSolver(std::make_unique<MeanFieldSolver>(mScene, params.meanField))
+    : mScene(std::move(scene)), mParams(params), mSolver(std::make_unique<MeanFieldSolver>(mScene, params.meanField)),
+      mProvenance(mScene)
 {
     // A new solver schedules every leaf; settling it here keeps the steps of the first frames
     // local (a whole-band step takes a quarter of a second on a room).
@@ -132,6 +133,7 @@ int PaintSession::addClass(const std::string& name)
 std::string PaintSession::setMode(SessionMode mode)
 {
     ensureFresh();
+    updateLabelSources(); // what changed so far is the mode being left's
     mMode = mode;
     switch (mode) {
     case SessionMode::Annotate: return "annotate: strokes spread by mean-field";
@@ -210,6 +212,7 @@ void PaintSession::pollPrediction(TickReport& report)
 {
     if (ready(mNextPrediction)) {
         const openvdb::Int64Grid::Ptr predictions = mNextPrediction.get();
+        updateLabelSources(); // the changes before this prediction
         mScene.forestLabel = predictionLabels(*predictions, mScene);
         blendPredictions(mScene, *predictions, mParams.gamma);
         auto unaries = std::make_shared<ForestUnaries>(predictions, static_cast<int>(mScene.classes.size()), mParams.unaryWeight);
@@ -330,10 +333,16 @@ size_t PaintSession::trainingUpdates() const { return mTrainer ? mTrainer->publi
 
 bool PaintSession::hasForest() const { return mTrainer && mTrainer->published() > 0; }
 
+void PaintSession::updateLabelSources()
+{
+    mSolver->writeLabels();
+    mProvenance.update(mScene, mMode == SessionMode::Predict && mForestUnaries ? LabelSource::Forest : LabelSource::Propagated);
+}
+
 void PaintSession::save(const std::filesystem::path& file, bool autosave)
 {
     ensureFresh();
-    mSolver->writeLabels();
+    updateLabelSources();
     mScene.save(file);
     if (autosave) return;
     mUnsaved = false;

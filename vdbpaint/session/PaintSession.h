@@ -33,6 +33,7 @@
 #include "vdbpaint/learn/ForestPrediction.h"
 #include "vdbpaint/learn/SceneFrame.h"
 #include "vdbpaint/learn/TrainingSampler.h"
+#include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/session/SessionMode.h"
 
 #include <chrono>
@@ -145,8 +146,14 @@ public:
 
     /// Whether strokes were made since the last save().
     bool unsaved() const { return mUnsaved; }
+    /// scene.label := the MPM labels of Q, and scene.labelSource their provenance (LabelSource.h):
+    /// labels changed since the last update are Forest while predict mode has a prediction applied,
+    /// Propagated otherwise. Mode switches, arriving predictions and save() call it, so that each
+    /// change is put down to the mode that made it; the viewer's provenance view too.
+    void updateLabelSources();
+
     /// Writes the scene with its current labels (label = MPM of Q, user_label, label_q,
-    /// forest_label) to @a file atomically (Scene::save). Unless @a autosave, clears unsaved() and
+    /// forest_label, label_source) to @a file atomically (Scene::save). Unless @a autosave, clears unsaved() and
     /// marks the undo steps saved (EditHistory::markSaved).
     void save(const std::filesystem::path& file, bool autosave = false);
 
@@ -161,6 +168,7 @@ private:
     Scene mScene;
     SessionParams mParams;
     std::unique_ptr<MeanFieldSolver> mSolver;
+    LabelSourceTracker mProvenance; ///< the labels and sources at the last updateLabelSources()
     EditHistory mHistory;
     std::unique_ptr<StrokePlayer> mPlayer; ///< replay(): made at its first line
     SessionMode mMode = SessionMode::Annotate;
