@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The viewer's scripted demo: imports ScanNet scene0000_00 (../shared/data), replays
-# samples/viewer-demo.events under Xvfb (strokes, then annotate, train and predict modes) and
-# writes one screenshot per mode to docs/viewer_{annotate,train,predict}.png. Prints the frame
-# rate while painting and the stroke-to-propagation latency the viewer measured.
+# samples/viewer-demo.events under Xvfb (strokes, then annotate, train and predict modes, then
+# the provenance view) and writes a screenshot of each to
+# docs/viewer_{annotate,train,predict,provenance}.png. Prints the frame rate while painting and
+# the stroke-to-propagation latency the viewer measured.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_missing_packages
 build_release "$@"
@@ -15,4 +16,4 @@ if [ ! -f "$DEMO/scene0000_00.vdb" ]; then
 fi
 xvfb-run -a -s "-screen 0 1280x1024x24" "$BUILD_DIR/bin/vdbpaint-viewer" "$DEMO/scene0000_00.vdb" \
   --events "$ROOT/samples/viewer-demo.events" --save "$DEMO/scene0000_00.labelled.vdb"
-echo "screenshots: $ROOT/docs/viewer_annotate.png viewer_train.png viewer_predict.png"
+echo "screenshots: $ROOT/docs/viewer_annotate.png viewer_train.png viewer_predict.png viewer_provenance.png"
