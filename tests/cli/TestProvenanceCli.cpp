@@ -137,3 +137,21 @@ TEST(ProvenanceCli, BatchOutputsCarryTheForestsProvenance)
     for (const auto& g : *readVdb(tmp.path / "out" / "room" / "dcc.vdb")) exported = exported || g->getName() == "label_source";
     EXPECT_TRUE(exported);
 }
+
+TEST(ProvenanceCli, ImportAndFuseIntoALabelledVolumeKeepItsProvenance)
+{
+    TempDir tmp;
+    const LabelSourceCounts before = countLabelSources(*Scene::load(room() / "labelled.vdb").labelSource);
+    ASSERT_EQ(runCli(tmp.path, "export " + quote(room() / "scene.vdb") + " --mesh scan.ply").rc, 0);
+    for (const std::string& args : {"import scan.ply --into " + quote(room() / "labelled.vdb") + " -o merged.vdb",
+                                    "fuse " + quote(room() / "seq") + " --frames 0:2:1 --into " + quote(room() / "labelled.vdb") +
+                                        " -o fused.vdb"}) {
+        const CliResult r = runCli(tmp.path, args);
+        ASSERT_EQ(r.rc, 0) << args << ": " << r.all();
+    }
+    for (const char* file : {"merged.vdb", "fused.vdb"}) {
+        const Scene scene = Scene::load(tmp.path / file);
+        ASSERT_TRUE(scene.labelSource) << file;
+        EXPECT_EQ(countLabelSources(*scene.labelSource).voxels, before.voxels) << file;
+    }
+}
