@@ -7,10 +7,9 @@
 #include "vdbpaint/scene/LabelSource.h"
 #include "vdbpaint/scene/Scene.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
-
-#include <regex>
 
 using namespace vdbpaint;
 using namespace vdbpaint::test;
@@ -134,7 +133,8 @@ TEST(ProvenanceCli, BatchOutputsCarryTheForestsProvenance)
     EXPECT_EQ(n.of(LabelSource::Painted) + n.of(LabelSource::Propagated), 0u) << "nobody painted this scan";
     EXPECT_GT(n.of(LabelSource::Forest), 0u);
     bool exported = false;
-    for (const auto& g : *readVdb(tmp.path / "out" / "room" / "dcc.vdb")) exported = exported || g->getName() == "label_source";
+    const openvdb::GridPtrVecPtr dcc = readVdb(tmp.path / "out" / "room" / "dcc.vdb");
+    for (const auto& g : *dcc) exported = exported || g->getName() == "label_source";
     EXPECT_TRUE(exported);
 }
 

@@ -186,10 +186,9 @@ TEST(PaintSession, TrainsInTheBackgroundThenPredictsWhatNobodyPainted)
     EXPECT_EQ(session.scene().forestLabel->tree().getValue(openvdb::Coord(35, -35, 0)), 2);
 }
 
-// Provenance in a session: a dab and what mean-field spreads from it are painted and propagated;
-// the labels a prediction changes in predict mode are forest, the others keep their source; a
-// save writes the grid. The mean-field's background cost is raised so that the dabs spread only
-// near themselves and the forest has unlabelled voxels to label.
+// Provenance in a session: the dabs and what mean-field spreads from them over the slab are
+// painted and propagated; after training, the labels a prediction changes in predict mode are
+// forest, the others keep their source; a save writes the grid.
 TEST(PaintSession, KeepsTheProvenanceOfItsLabelsPerMode)
 {
     TempDir dir;
@@ -197,7 +196,6 @@ TEST(PaintSession, KeepsTheProvenanceOfItsLabelsPerMode)
     params.up = Eigen::Vector3f(0, 0, -1);
     params.forest.trees = 4;
     params.perClass = 300;
-    params.meanField.thetaBackground = 1.0;
     PaintSession session(slabScene(), params);
     ASSERT_TRUE(session.applyStroke(paintAt(1, {{-0.3, -0.3, 0.0}}, 0.03)));
     ASSERT_TRUE(session.applyStroke(paintAt(2, {{0.3, 0.3, 0.0}}, 0.03)));
@@ -207,7 +205,7 @@ TEST(PaintSession, KeepsTheProvenanceOfItsLabelsPerMode)
     ASSERT_TRUE(scene.labelSource);
     const LabelSourceCounts painted = countLabelSources(*scene.labelSource);
     EXPECT_GT(painted.of(LabelSource::Painted), 0u);
-    EXPECT_GT(painted.of(LabelSource::None), 0u) << "raise thetaBackground: the dabs covered the slab";
+    EXPECT_GT(painted.of(LabelSource::Propagated), painted.of(LabelSource::Painted)) << describeLabelSources(painted);
     EXPECT_EQ(painted.of(LabelSource::Forest), 0u);
     const openvdb::Int32Grid::Ptr labelsBefore = scene.label->deepCopy();
     const openvdb::Int32Grid::Ptr sourcesBefore = scene.labelSource->deepCopy();
@@ -221,7 +219,8 @@ TEST(PaintSession, KeepsTheProvenanceOfItsLabelsPerMode)
     const Scene saved = Scene::load(dir.path / "s.vdb");
     ASSERT_TRUE(saved.labelSource);
     const LabelSourceCounts after = countLabelSources(*saved.labelSource);
-    EXPECT_GT(after.of(LabelSource::Forest), 0u);
+    EXPECT_GT(after.of(LabelSource::Forest), 0u) << "the forest changes some labels: " << describeLabelSources(after);
+    EXPECT_GT(after.of(LabelSource::Propagated), 0u) << "and agrees with the others";
     EXPECT_EQ(after.of(LabelSource::Painted), painted.of(LabelSource::Painted)) << "the dabs stay the user's";
     const auto label0 = labelsBefore->getConstAccessor();
     const auto source0 = sourcesBefore->getConstAccessor();
