@@ -17,12 +17,13 @@ using namespace vdbpaint::test;
 namespace {
 
 /// Pixels of @a image (BGR, as OpenCV reads it) in @a source's colour, shaded: the same hue at
-/// any brightness (each channel the colour's times one factor, within rounding).
+/// any brightness (each channel the colour's times one factor, within rounding). Rows from 100
+/// down: above them, the status lines and the legend (in the sources' colours) cover the view.
 size_t pixelsOf(const cv::Mat& image, LabelSource source)
 {
     const std::array<uint8_t, 3> c = labelSourceColour(source);
     size_t n = 0;
-    for (int v = 0; v < image.rows; ++v)
+    for (int v = 100; v < image.rows; ++v)
         for (int u = 0; u < image.cols; ++u) {
             const cv::Vec3b p = image.at<cv::Vec3b>(v, u); // B G R
             const double s = p[2] / double(std::max<uint8_t>(c[0], 1));
