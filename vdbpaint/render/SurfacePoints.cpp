@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 namespace vdbpaint {
 
@@ -189,15 +188,13 @@ const std::vector<SurfacePoint>& VisibleSurface::collect(const Scene& scene, con
         tbb::blocked_range<size_t>(0, chunks, 1),
         [&](const tbb::blocked_range<size_t>& r) {
             const openvdb::FloatGrid::ConstAccessor sdf = scene.sdf->getConstAccessor();
-            std::optional<openvdb::Vec3fGrid::ConstAccessor> colour;
-            if (scene.color) colour.emplace(scene.color->getConstAccessor());
             for (size_t c = r.begin(); c < r.end(); ++c) {
                 const size_t end = std::min(leaves.leafCount(), (c + 1) * internal::kLeavesPerChunk);
                 for (size_t i = c * internal::kLeavesPerChunk; i < end; ++i) {
                     const LeafT& leaf = leaves.leaf(i);
                     if (view && !view->maySee(leafCentre(leaf), leafRadius)) continue;
                     const bool allInView = view && view->seesAll(leafCentre(leaf), leafRadius + internal::kMaxStepVoxels * voxel);
-                    const internal::ColourLeafT* colourLeaf = colour ? colour->probeConstLeaf(leaf.origin()) : nullptr;
+                    const internal::ColourLeafT* colourLeaf = scene.color ? scene.color->constTree().probeConstLeaf(leaf.origin()) : nullptr;
                     internal::leafSurfacePoints(leaf, sdf, colourLeaf, view, allInView, gridOrigin, voxel, band, mChunks[c]);
                 }
             }
