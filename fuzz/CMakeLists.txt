@@ -13,6 +13,7 @@ list(APPEND VDBPAINT_PARSER_SOURCES
   ${PROJECT_SOURCE_DIR}/vdbpaint/label/StrokeFile.cpp
   ${PROJECT_SOURCE_DIR}/vdbpaint/learn/ForestFile.cpp
   ${PROJECT_SOURCE_DIR}/vdbpaint/learn/StreamingForest.cpp
+  ${PROJECT_SOURCE_DIR}/vdbpaint/render/DisplayMode.cpp
   ${PROJECT_SOURCE_DIR}/vdbpaint/session/EventScript.cpp
   ${PROJECT_SOURCE_DIR}/vdbpaint/session/SessionMode.cpp
   ${PROJECT_BINARY_DIR}/vdbpaint/generated/BuiltinRoom.cpp)

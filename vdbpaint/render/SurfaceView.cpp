@@ -1,6 +1,5 @@
 #include "vdbpaint/render/SurfaceView.h"
 
-#include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/Palette.h"
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/scene/ClassDistribution.h"
@@ -9,8 +8,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-
-#include <fmt/format.h>
 
 #include <algorithm>
 #include <array>
@@ -182,25 +179,6 @@ cv::Mat SurfaceView::compose(const Scene& scene, DisplayMode mode, const std::bi
         }
     });
     return out;
-}
-
-const char* displayModeName(DisplayMode mode)
-{
-    switch (mode) {
-    case DisplayMode::Colour: return "colour";
-    case DisplayMode::Labels: return "labels";
-    case DisplayMode::Blend: return "blend";
-    case DisplayMode::Segments: return "segments";
-    case DisplayMode::Provenance: return "provenance";
-    }
-    return "?";
-}
-
-DisplayMode parseDisplayMode(const std::string& name)
-{
-    for (DisplayMode m : {DisplayMode::Colour, DisplayMode::Labels, DisplayMode::Blend, DisplayMode::Segments, DisplayMode::Provenance})
-        if (name == displayModeName(m)) return m;
-    throw InputError(fmt::format("unknown display '{}' (colour, labels, blend, segments or provenance)", name));
 }
 
 std::optional<Eigen::Vector3d> SurfaceView::pick(double u, double v) const

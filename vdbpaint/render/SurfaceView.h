@@ -20,6 +20,7 @@
 /// anything else that may add or remove Q leaves, call relink().
 
 #include "vdbpaint/core/Camera.h"
+#include "vdbpaint/render/DisplayMode.h"
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/scene/Scene.h"
 
@@ -32,18 +33,6 @@
 
 namespace vdbpaint {
 
-enum class DisplayMode {
-    Colour, ///< the fused colour
-    Labels, ///< class colours (shaded); unlabelled voxels in grey
-    Blend,  ///< class colours blended half over the colour; unlabelled voxels in colour
-    Segments,  ///< one colour per surface segment (scene.segment, shaded); voxels without one in grey
-    Provenance ///< what set each label (scene.labelSource, scene/LabelSource.h), one colour per source, shaded
-};
-
-/// "colour", "labels", "blend", "segments", "provenance" (the names of scripted `display` events).
-const char* displayModeName(DisplayMode mode);
-/// The mode named @a name as displayModeName() writes it. @throw InputError for any other name.
-DisplayMode parseDisplayMode(const std::string& name);
 
 class SurfaceView {
 public:

@@ -2,7 +2,7 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/TextInput.h"
-#include "vdbpaint/render/SurfaceView.h"
+#include "vdbpaint/render/DisplayMode.h"
 #include "vdbpaint/session/SessionMode.h"
 
 #include <fmt/format.h>
