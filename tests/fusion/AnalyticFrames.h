@@ -1,9 +1,12 @@
 #pragma once
 // Depth frames of analytic shapes (a plane, a sphere) rendered exactly, for fusion fixtures.
+#include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/RgbdFrame.h"
+#include "vdbpaint/scene/Scene.h"
 
 #include <cmath>
 #include <optional>
+#include <vector>
 
 namespace vdbpaint::test {
 
@@ -54,6 +57,16 @@ inline auto sphereHit(const Eigen::Vector3d& c, double r)
         if (t <= 0) return std::nullopt;
         return t;
     };
+}
+
+/// @a frames fused at 1 cm voxels, 4 cm truncation, default fusion settings.
+inline Scene fusedCentimetreScene(const std::vector<RgbdFrame>& frames)
+{
+    Scene scene(0.01, 0.04);
+    TsdfIntegrator fusion(scene, FusionParams{});
+    for (const RgbdFrame& frame : frames) fusion.integrate(frame);
+    fusion.flush();
+    return scene;
 }
 
 } // namespace vdbpaint::test

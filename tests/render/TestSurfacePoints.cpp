@@ -1,6 +1,5 @@
 #include "../fusion/AnalyticFrames.h"
 
-#include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/render/SurfacePoints.h"
 
@@ -21,15 +20,13 @@ constexpr double kRadius = 0.3;
 /// A sphere fused from the front and from 25 degrees to either side, 1 cm voxels.
 Scene fusedSphere()
 {
-    Scene scene(0.01, 0.04);
-    TsdfIntegrator fusion(scene, FusionParams{});
+    std::vector<RgbdFrame> frames;
     for (double degrees : {0.0, -25.0, 25.0}) {
         const double a = degrees * M_PI / 180.0;
         const Eigen::Vector3d eye = kCentre + 1.2 * Eigen::Vector3d(std::sin(a), 0, -std::cos(a));
-        fusion.integrate(renderFrame(testCamera(), lookAt(eye, kCentre, {0, -1, 0}), sphereHit(kCentre, kRadius)));
+        frames.push_back(renderFrame(testCamera(), lookAt(eye, kCentre, {0, -1, 0}), sphereHit(kCentre, kRadius)));
     }
-    fusion.flush();
-    return scene;
+    return fusedCentimetreScene(frames);
 }
 
 const Pose kFront = lookAt({0, 0, 0}, kCentre, {0, -1, 0});

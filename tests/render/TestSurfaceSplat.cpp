@@ -1,6 +1,5 @@
 #include "../fusion/AnalyticFrames.h"
 
-#include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/render/SurfaceSplat.h"
 #include "vdbpaint/render/SurfaceView.h"
@@ -21,10 +20,8 @@ const Pose kFront = lookAt({0, 0, 0}, kCentre, {0, -1, 0});
 /// A green sphere in front of a red wall, fused from the front, 1 cm voxels.
 Scene fusedSphereAndWall()
 {
-    Scene scene(0.01, 0.04);
     const auto sphere = sphereHit(kCentre, 0.3);
     const auto wall = planeHit({0, 0, 1}, 1.8);
-    TsdfIntegrator fusion(scene, FusionParams{});
     const Intrinsics k = testCamera();
     RgbdFrame frame = renderFrame(k, kFront, [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
         return sphere(o, d) ? sphere(o, d) : wall(o, d);
@@ -32,9 +29,7 @@ Scene fusedSphereAndWall()
     for (int v = 0; v < k.height; ++v)
         for (int u = 0; u < k.width; ++u)
             frame.color.at<cv::Vec3b>(v, u) = frame.depth.at<float>(v, u) < 1.5f ? cv::Vec3b(0, 255, 0) : cv::Vec3b(255, 0, 0);
-    fusion.integrate(frame);
-    fusion.flush();
-    return scene;
+    return fusedCentimetreScene({frame});
 }
 
 } // namespace

@@ -1,6 +1,5 @@
 #include "../fusion/AnalyticFrames.h"
 
-#include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/track/internal/ModelMaps.h"
 
 #include <gtest/gtest.h>
@@ -35,14 +34,10 @@ Surface trueSurface(const Eigen::Vector3d& o, const Eigen::Vector3d& d)
 /// A sphere in front of a wall, fused from the view.
 Scene fusedSphereAndWall()
 {
-    Scene scene(0.01, 0.04);
     const auto both = [](const Eigen::Vector3d& o, const Eigen::Vector3d& d) -> std::optional<double> {
         return (trueSurface(o, d).point - o).norm();
     };
-    TsdfIntegrator fusion(scene, FusionParams{});
-    fusion.integrate(renderFrame(testCamera(), kView, both));
-    fusion.flush();
-    return scene;
+    return fusedCentimetreScene({renderFrame(testCamera(), kView, both)});
 }
 
 } // namespace
