@@ -32,6 +32,12 @@ void addBatchCommand(CLI::App& app);
 /// something else), --theta-*, --sigma-*, --theta-bg, --theta-seg, --seg-*, --confidence (defined
 /// in LabelCommand.cpp; predict and simulate-session share them).
 void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& method, const std::string& radiusOption = "--radius");
+/// The weight label and simulate-session give the geodesic prior unless told otherwise (the
+/// library's default, 0, keeps it off in the viewer, which would remake it after every stroke).
+constexpr double kGeodesicPriorWeight = 2.0;
+/// --theta-geo (default kGeodesicPriorWeight) and --geo-length, --geo-tolerance, --geo-colour,
+/// --geo-convex (defined in LabelCommand.cpp).
+void addGeodesicOptions(CLI::App& cmd, MeanFieldParams& params);
 /// --seg-threshold, --seg-colour, --seg-convex, --seg-min (defined in SegmentCommand.cpp).
 void addSegmentationOptions(CLI::App& cmd, SegmentationParams& params);
 

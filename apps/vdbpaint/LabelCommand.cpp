@@ -45,6 +45,28 @@ void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& p, std::string& method,
         ->capture_default_str();
 }
 
+void addGeodesicOptions(CLI::App& cmd, MeanFieldParams& p)
+{
+    p.thetaGeodesic = kGeodesicPriorWeight;
+    cmd.add_option("--theta-geo", p.thetaGeodesic,
+                   "Weight of the geodesic prior: each surface voxel leans to the class of the user label nearest to it "
+                   "along the surface, where creases and colour edges cost (0: off)")
+        ->check(nonNegative())
+        ->capture_default_str();
+    cmd.add_option("--geo-length", p.geodesic.lengthCost, "Geodesic prior: cost of a one-voxel step on a smooth, even surface")
+        ->check(positive())
+        ->capture_default_str();
+    cmd.add_option("--geo-tolerance", p.geodesic.tolerance, "Geodesic prior: a step's crease angle (radians) plus colour difference up to this costs nothing (noise)")
+        ->check(nonNegative())
+        ->capture_default_str();
+    cmd.add_option("--geo-colour", p.geodesic.colourWeight, "Geodesic prior: weight of the RGB difference (0..1 units) against the crease angle (radians)")
+        ->check(nonNegative())
+        ->capture_default_str();
+    cmd.add_option("--geo-convex", p.geodesic.convexFactor, "Geodesic prior: scale of the angle on convex creases (1: no convexity cue)")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
+}
+
 namespace {
 /// "converged after 12 iterations, ..." for one solve; for a replayed session (several), the
 /// count, how many converged and the iterations in all, then the last.
@@ -85,6 +107,7 @@ void addLabelCommand(CLI::App& app)
         ->check(positive())
         ->capture_default_str();
     addMeanFieldOptions(*cmd, args->params, args->method);
+    addGeodesicOptions(*cmd, args->params);
     cmd->callback([args] {
         checkOutputPath(args->output, {".vdb"}, {args->input, args->classes, args->strokes});
         Scene scene = Scene::load(args->input);

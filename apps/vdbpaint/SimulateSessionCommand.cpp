@@ -190,6 +190,7 @@ void addSimulateSessionCommand(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--save", a->save, "Also write the labelled scene at the end");
     addMeanFieldOptions(*cmd, a->meanField, a->method, "--mf-radius");
+    addGeodesicOptions(*cmd, a->meanField);
     cmd->callback([a] { run(*a); });
 }
 

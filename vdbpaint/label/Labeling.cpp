@@ -39,6 +39,7 @@ bool overrulesPropagation(const Scene& scene, const UserLabelEdit& edit)
 void undoStroke(Scene& scene, MeanFieldSolver& solver, const UserLabelEdit& edit)
 {
     undo(scene, edit);
+    solver.noteUserLabelsChanged();
     solver.forgetClasses(classesLosingLabels(edit, false));
     solver.markDirty(edit.bounds());
 }
@@ -73,6 +74,7 @@ void noteUserLabelEdit(Scene& scene, MeanFieldSolver& solver, const UserLabelEdi
             if (c.id > 0) forget.push_back(c.id);
     std::sort(forget.begin(), forget.end());
     forget.erase(std::unique(forget.begin(), forget.end()), forget.end());
+    if (!edit.changes.empty()) solver.noteUserLabelsChanged();
     solver.forgetClasses(forget);
     solver.markDirty(edit.bounds());
 }

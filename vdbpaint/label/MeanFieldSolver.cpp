@@ -73,6 +73,8 @@ void checkParams(const MeanFieldParams& params, double voxel)
                        params.sigmaP + params.sigmaA + params.sigmaN + params.radius))
         throw InputError("mean-field weights, widths and radius must be finite numbers");
     if (!(params.confidence >= 0)) throw InputError("mean-field --confidence must be a number >= 0");
+    if (!(params.thetaGeodesic >= 0) || !std::isfinite(params.thetaGeodesic)) throw InputError("the geodesic prior's weight must be >= 0");
+    if (params.thetaGeodesic > 0) checkGeodesicParams(params.geodesic);
 }
 
 /// Refuses, before anything is allocated, a radius whose neighbourhood would not fit in memory:
@@ -374,8 +376,21 @@ double MeanFieldSolver::qBytesPerVoxel() const
 MeanFieldStepStats MeanFieldSolver::step() { return run(nullptr); }
 MeanFieldStepStats MeanFieldSolver::step(const openvdb::CoordBBox& region) { return run(&region); }
 
+void MeanFieldSolver::refreshGeodesicPrior()
+{
+    mGeodesicStale = false;
+    std::shared_ptr<const UnarySource> prior = geodesicUnary(geodesicLabels(mScene, mParams.geodesic), float(mParams.thetaGeodesic));
+    // Below every other source: an enclose gesture or the forest overrides it.
+    const auto it = std::find(mSources.begin(), mSources.end(), mGeodesicPrior);
+    if (mGeodesicPrior && it != mSources.end()) *it = prior;
+    else mSources.insert(mSources.begin(), prior);
+    mGeodesicPrior = std::move(prior);
+    for (BandLeaf& leaf : mLeaves) leaf.pending = leaf.dirty = true;
+}
+
 MeanFieldStepStats MeanFieldSolver::run(const openvdb::CoordBBox* region)
 {
+    if (mParams.thetaGeodesic > 0 && mGeodesicStale) refreshGeodesicPrior();
     if (mSegments) mSegments->update(mLeaves, mScene.userLabel ? &mScene.userLabel->tree() : nullptr, static_cast<float>(mParams.tolerance));
     const std::vector<int32_t> scheduled = internal::scheduledLeaves(mLeaves, region);
     if (scheduled.empty()) return {};

@@ -65,6 +65,7 @@
 /// each non-background class, the mean-field message of a Potts potential over the segment (see
 /// internal/SegmentSupport.h): labels fill the segments they reach and stop at their borders.
 
+#include "vdbpaint/label/GeodesicLabels.h"
 #include "vdbpaint/label/Unary.h"
 #include "vdbpaint/scene/Scene.h"
 #include "vdbpaint/segment/SurfaceSegmentation.h"
@@ -102,6 +103,10 @@ struct MeanFieldParams {
     /// scene has no segment grid, the solver makes one with @c segmentation.
     double thetaSegment = 0.0;
     SegmentationParams segmentation;
+    /// Cost of leaving the geodesic prior's class (label/GeodesicLabels.h: each surface voxel's
+    /// cheapest user label along the surface), a unary below every other source; 0 disables it.
+    double thetaGeodesic = 0.0;
+    GeodesicParams geodesic;
 };
 
 struct MeanFieldStepStats {
@@ -132,6 +137,9 @@ public:
     /// Propagated labels support themselves, so when user labels of a class are erased or undone
     /// its propagated region must be re-grown from the strokes that remain.
     void forgetClasses(const std::vector<int>& classes);
+    /// The user labels changed: the geodesic prior (thetaGeodesic > 0) is made again from them
+    /// before the next step.
+    void noteUserLabelsChanged() { mGeodesicStale = true; }
 
     /// One iteration over the scheduled leaves.
     MeanFieldStepStats step();
@@ -190,6 +198,9 @@ private:
     std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
     std::vector<const int64_t*> mNeighbourQ; ///< the same positions' Q buffers as steps read them
     std::unique_ptr<internal::SegmentSupports> mSegments;
+    std::shared_ptr<const UnarySource> mGeodesicPrior; ///< first of mSources once made
+    bool mGeodesicStale = true;
+    void refreshGeodesicPrior();
 };
 
 } // namespace vdbpaint

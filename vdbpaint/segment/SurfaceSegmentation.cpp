@@ -1,7 +1,7 @@
 #include "vdbpaint/segment/SurfaceSegmentation.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/scene/SdfGradient.h"
+#include "vdbpaint/segment/internal/SurfaceGraph.h"
 
 #include <fmt/format.h>
 #include <openvdb/tools/Prune.h>
@@ -16,71 +16,17 @@ namespace vdbpaint {
 
 namespace internal {
 
-using IndexTree = openvdb::Int32Tree;
-using IndexLeaf = IndexTree::LeafNodeType;
-
-struct SurfaceVoxel {
-    openvdb::Vec3f normal; ///< unit, or 0 where the gradient vanishes
-    openvdb::Vec3f colour;
-};
-
 struct GraphEdge {
     float weight;
     uint32_t a, b; ///< surface-voxel indices, a < b
     bool operator<(const GraphEdge& o) const { return weight != o.weight ? weight < o.weight : a != o.a ? a < o.a : b < o.b; }
 };
 
-/// The 9 of the 18 face and edge neighbour offsets that come after the voxel (each edge is made
-/// once; the 8 corner neighbours would add 40 % more edges to sort).
-std::vector<openvdb::Coord> forwardOffsets()
-{
-    std::vector<openvdb::Coord> offsets;
-    for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz)
-                if (openvdb::Coord(0) < openvdb::Coord(dx, dy, dz) && std::abs(dx) + std::abs(dy) + std::abs(dz) <= 2) offsets.emplace_back(dx, dy, dz);
-    return offsets;
-}
-
-/// The surface voxels of @a scene, numbered in tree order: their index in @a index (the sdf's
-/// topology, -1 and inactive elsewhere), their normals and colours in the result.
-std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& index)
-{
-    const float surface = static_cast<float>(scene.voxelSize());
-    const openvdb::FloatTree& sdf = scene.sdf->tree();
-    openvdb::tree::LeafManager<IndexTree> leaves(index);
-    std::vector<uint32_t> first(leaves.leafCount() + 1, 0);
-    leaves.foreach([&](IndexLeaf& leaf, size_t n) {
-        const auto* s = sdf.probeConstLeaf(leaf.origin());
-        uint32_t count = 0;
-        for (auto it = leaf.beginValueAll(); it; ++it) {
-            const bool on = s && s->isValueOn(it.pos()) && std::abs(s->getValue(it.pos())) <= surface;
-            it.setValueOn(on);
-            count += on;
-        }
-        first[n + 1] = count;
-    });
-    std::partial_sum(first.begin(), first.end(), first.begin());
-    std::vector<SurfaceVoxel> voxels(first.back());
-    leaves.foreach([&](IndexLeaf& leaf, size_t n) {
-        const openvdb::FloatGrid::ConstAccessor acc = scene.sdf->getConstAccessor();
-        const auto* colour = scene.color ? scene.color->tree().probeConstLeaf(leaf.origin()) : nullptr;
-        uint32_t i = first[n];
-        for (auto it = leaf.beginValueOn(); it; ++it, ++i) {
-            it.setValue(static_cast<int32_t>(i));
-            const openvdb::Vec3f g = bandSdfGradient(acc, it.getCoord(), acc.getValue(it.getCoord()));
-            const float length = g.length();
-            voxels[i].normal = length > 0 ? g / length : openvdb::Vec3f(0.0f);
-            voxels[i].colour = colour ? colour->getValue(it.pos()) : openvdb::Vec3f(0.0f);
-        }
-    });
-    return voxels;
-}
-
 /// Every edge of the surface graph, sorted by weight (then by ends: a deterministic order).
 std::vector<GraphEdge> surfaceEdges(const IndexTree& index, const std::vector<SurfaceVoxel>& voxels, const SegmentationParams& p)
 {
-    const std::vector<openvdb::Coord> offsets = forwardOffsets();
+    const std::vector<openvdb::Coord> offsets = surfaceNeighbourOffsets(true);
+    const CreaseColourDifference difference{float(p.colourWeight), float(p.convexFactor)};
     openvdb::tree::LeafManager<const IndexTree> leaves(index);
     std::vector<std::vector<GraphEdge>> perLeaf(leaves.leafCount());
     leaves.foreach([&](const IndexLeaf& leaf, size_t n) {
@@ -91,10 +37,7 @@ std::vector<GraphEdge> surfaceEdges(const IndexTree& index, const std::vector<Su
                 int32_t j;
                 if (!acc.probeValue(it.getCoord() + o, j)) continue;
                 const SurfaceVoxel& vj = voxels[uint32_t(j)];
-                const openvdb::Vec3f step(float(o.x()), float(o.y()), float(o.z()));
-                const bool convex = (vj.normal - vi.normal).dot(step) > 0.0f;
-                const float bend = std::max(0.0f, 1.0f - vi.normal.dot(vj.normal)) * (convex ? float(p.convexFactor) : 1.0f);
-                perLeaf[n].push_back({bend + float(p.colourWeight) * (vi.colour - vj.colour).length(), uint32_t(*it), uint32_t(j)});
+                perLeaf[n].push_back({difference(vi, vj, o), uint32_t(*it), uint32_t(j)});
             }
         }
     });
