@@ -24,8 +24,9 @@ Scene importScanNet()
     return scene;
 }
 
-/// Paints one dab per @a pointsPerDab ground-truth voxels of every instance and propagates.
-LabelScores labelWithDabs(Scene& scene, int pointsPerDab, MeanFieldMethod method, size_t* painted = nullptr)
+/// Paints one dab per @a pointsPerDab ground-truth voxels of every instance and propagates, with
+/// the geodesic prior at @a thetaGeodesic (2: what `label` uses; 0: off).
+LabelScores labelWithDabs(Scene& scene, int pointsPerDab, MeanFieldMethod method, double thetaGeodesic, size_t* painted = nullptr)
 {
     SimulatedUserParams user;
     user.pointsPerDab = pointsPerDab;
@@ -33,6 +34,7 @@ LabelScores labelWithDabs(Scene& scene, int pointsPerDab, MeanFieldMethod method
     user.seed = 1;
     MeanFieldParams params;
     params.method = method;
+    params.thetaGeodesic = thetaGeodesic;
     MeanFieldSolver solver(scene, params);
     for (const Stroke& s : simulateDabs(scene, user)) applyStroke(scene, solver, s);
     if (painted) *painted = scene.userLabel->activeVoxelCount();
@@ -47,15 +49,23 @@ LabelScores labelWithDabs(Scene& scene, int pointsPerDab, MeanFieldMethod method
 TEST(ScanNetLabel, DabsOnEveryInstancePropagateToTheObjects)
 {
     VDBPAINT_REQUIRE_DATA(kScan);
-    // The targets; measured 0.796 and 0.852 (docs/performance.md, Labelling).
-    for (const auto& [pointsPerDab, required] : {std::pair{200, 0.78}, std::pair{100, 0.85}}) {
+    // Measured with seed 1 (docs/performance.md, Labelling): mean-field alone 0.796 (a dab per
+    // 200 points); with the geodesic prior 0.845 and 0.884 (a dab per 100).
+    struct Case {
+        int pointsPerDab;
+        double thetaGeodesic, required;
+    };
+    double withoutPrior = 0.0;
+    for (const Case& c : {Case{200, 0.0, 0.78}, Case{200, 2.0, 0.83}, Case{100, 2.0, 0.87}}) {
         Scene scene = importScanNet();
         size_t painted = 0;
-        const LabelScores scores = labelWithDabs(scene, pointsPerDab, MeanFieldMethod::Fast, &painted);
-        std::printf("one dab per %d points: overall %.3f, class-average %.3f, mean IoU %.3f, %zu user-labelled voxels\n",
-                    pointsPerDab, scores.overallAccuracy, scores.classAverageAccuracy, scores.meanIoU, painted);
-        EXPECT_GE(scores.overallAccuracy, required) << "one dab per " << pointsPerDab << " points";
+        const LabelScores scores = labelWithDabs(scene, c.pointsPerDab, MeanFieldMethod::Fast, c.thetaGeodesic, &painted);
+        std::printf("one dab per %d points, geodesic prior %.1f: overall %.3f, class-average %.3f, mean IoU %.3f, %zu user-labelled voxels\n",
+                    c.pointsPerDab, c.thetaGeodesic, scores.overallAccuracy, scores.classAverageAccuracy, scores.meanIoU, painted);
+        EXPECT_GE(scores.overallAccuracy, c.required) << "one dab per " << c.pointsPerDab << " points, prior " << c.thetaGeodesic;
         EXPECT_DOUBLE_EQ(scores.coverage, 1.0);
+        if (c.thetaGeodesic == 0.0) withoutPrior = scores.overallAccuracy;
+        else if (c.pointsPerDab == 200) EXPECT_GE(scores.overallAccuracy, withoutPrior + 0.03) << "the prior must help";
     }
 }
 
@@ -63,8 +73,8 @@ TEST(ScanNetLabel, FastSolverAgreesWithTheReference)
 {
     VDBPAINT_REQUIRE_DATA(kScan);
     Scene reference = importScanNet(), fast = importScanNet();
-    labelWithDabs(reference, 200, MeanFieldMethod::Reference);
-    labelWithDabs(fast, 200, MeanFieldMethod::Fast);
+    labelWithDabs(reference, 200, MeanFieldMethod::Reference, 0.0);
+    labelWithDabs(fast, 200, MeanFieldMethod::Fast, 0.0);
     // Over every band voxel, and over the surface voxels the scan's points fall in.
     const LabelScores band = evaluateLabels(*fast.label, *reference.label);
     size_t agree = 0, total = 0;
