@@ -64,8 +64,11 @@ TEST(ScanNetLabel, DabsOnEveryInstancePropagateToTheObjects)
                     c.pointsPerDab, c.thetaGeodesic, scores.overallAccuracy, scores.classAverageAccuracy, scores.meanIoU, painted);
         EXPECT_GE(scores.overallAccuracy, c.required) << "one dab per " << c.pointsPerDab << " points, prior " << c.thetaGeodesic;
         EXPECT_DOUBLE_EQ(scores.coverage, 1.0);
-        if (c.thetaGeodesic == 0.0) withoutPrior = scores.overallAccuracy;
-        else if (c.pointsPerDab == 200) EXPECT_GE(scores.overallAccuracy, withoutPrior + 0.03) << "the prior must help";
+        if (c.thetaGeodesic == 0.0) {
+            withoutPrior = scores.overallAccuracy;
+        } else if (c.pointsPerDab == 200) {
+            EXPECT_GE(scores.overallAccuracy, withoutPrior + 0.03) << "the prior must help";
+        }
     }
 }
 
