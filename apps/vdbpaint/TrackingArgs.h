@@ -1,6 +1,6 @@
 #pragma once
 // Camera tracking options, shared by fuse and vdbpaint-viewer --sequence: --track (automatic for
-// a sequence without poses), --track-width, --track-iterations, --tracker, --strict and
+// a sequence without poses), --track-width, --track-iterations, --tracker, --track-photometric, --strict and
 // --poses-out (the fused frames' poses, tracked or the sequence's own).
 #include "vdbpaint/io/SequenceReader.h"
 #include "vdbpaint/track/FrameTracker.h"
@@ -21,6 +21,8 @@ struct TrackingArgs {
     int width = TrackingParams{}.maxTrackedWidth;
     std::vector<int> iterations = TrackingParams{}.iterations;
     std::string tracker = "vdbpaint";
+    double photometricWeight = TrackingParams{}.photometricWeight;
+    std::string photometricReference = "frame";
     std::string posesOut;
 
     /// @a strictEffect: what follows the first frame --strict stops at; @a posesOutWhen: when the
@@ -42,9 +44,20 @@ struct TrackingArgs {
             ->delimiter(',')
             ->capture_default_str();
         cmd.add_option("--tracker", tracker,
-                       "Alignment: vdbpaint (our point-to-plane ICP) or opencv (OpenCV contrib's "
-                       "cv::rgbd::ICPOdometry on the same depth images, for comparison)")
-            ->check(CLI::IsMember({"vdbpaint", "opencv"}))
+                       "Alignment: vdbpaint (our point-to-plane ICP), opencv (OpenCV contrib's "
+                       "cv::rgbd::ICPOdometry on the same depth images) or opencv-rgbd (its RgbdICPOdometry: ICP "
+                       "plus intensity against the last tracked frame), the last two for comparison")
+            ->check(CLI::IsMember({"vdbpaint", "opencv", "opencv-rgbd"}))
+            ->capture_default_str();
+        cmd.add_option("--track-photometric", photometricWeight,
+                       "Weight of our ICP's photometric term: squared intensity differences (0 to 1) to the last "
+                       "tracked frame against squared point-to-plane distances (metres); 0: depth only")
+            ->check(CLI::NonNegativeNumber)
+            ->capture_default_str();
+        cmd.add_option("--track-photometric-reference", photometricReference,
+                       "What the photometric term compares a frame's intensity with: frame (the last tracked frame) "
+                       "or model (the fused colour of the model view)")
+            ->check(CLI::IsMember({"frame", "model"}))
             ->capture_default_str();
         cmd.add_option("--poses-out", posesOut,
                        "Write the camera-to-world pose of each fused frame (tracked, or the sequence's own)" + posesOutWhen +
@@ -60,7 +73,11 @@ struct TrackingArgs {
         p.maxDepth = maxDepth;
         p.maxTrackedWidth = width;
         p.iterations = iterations;
-        p.method = tracker == "opencv" ? TrackingMethod::OpenCv : TrackingMethod::PointToPlane;
+        p.method = tracker == "opencv"        ? TrackingMethod::OpenCv
+                   : tracker == "opencv-rgbd" ? TrackingMethod::OpenCvRgbd
+                                              : TrackingMethod::PointToPlane;
+        p.photometricWeight = photometricWeight;
+        p.photometricReference = photometricReference == "model" ? PhotometricReference::Model : PhotometricReference::LastFrame;
         return p;
     }
 };

@@ -2,6 +2,7 @@
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/render/SurfacePoints.h"
+#include "vdbpaint/track/internal/IntensityMaps.h"
 #include "vdbpaint/track/internal/ModelMaps.h"
 #include "vdbpaint/track/internal/OpenCvIcp.h"
 #include "vdbpaint/track/internal/PointMaps.h"
@@ -39,6 +40,8 @@ void checkParams(const TrackingParams& p)
     if (!(p.maxPointDistance > 0 && p.maxResidual > 0 && p.maxTranslation > 0 && p.maxRotationDegrees > 0 &&
           p.maxNormalAngleDegrees > 0 && p.huberDelta > 0 && p.minInlierFraction >= 0 && p.minInlierFraction <= 1))
         throw InputError("tracking: distances, angles and limits must be positive and the inlier fraction in [0, 1]");
+    if (!(p.photometricWeight >= 0.0 && std::isfinite(p.photometricWeight)))
+        throw InputError(fmt::format("tracking: the photometric weight must be 0 or positive, got {}", p.photometricWeight));
 }
 
 internal::IcpSettings icpSettings(const TrackingParams& p)
@@ -48,6 +51,7 @@ internal::IcpSettings icpSettings(const TrackingParams& p)
     s.maxDistance = float(p.maxPointDistance);
     s.minNormalCos = float(std::cos(p.maxNormalAngleDegrees * M_PI / 180.0));
     s.huberDelta = float(p.huberDelta);
+    s.photometricWeight = float(p.photometricWeight);
     return s;
 }
 
@@ -73,14 +77,33 @@ FrameTracker::FrameTracker(const Scene& scene, const TrackingParams& params)
 FrameTracker::~FrameTracker() = default;
 FrameTracker::FrameTracker(FrameTracker&&) noexcept = default;
 
-void FrameTracker::start(const Pose& cameraToWorld)
+void FrameTracker::start(const Pose& cameraToWorld, const cv::Mat& colour)
 {
     mPose = cameraToWorld;
     mMotion = Pose::Identity();
+    mReference = intensities(colour);
     mStarted = true;
 }
 
-TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intrinsics)
+bool FrameTracker::usesColour() const
+{
+    return mParams.method == TrackingMethod::OpenCvRgbd ||
+           (mParams.method == TrackingMethod::PointToPlane && mParams.photometricWeight > 0.0);
+}
+
+bool FrameTracker::readsModelColour() const
+{
+    return mParams.method == TrackingMethod::PointToPlane && mParams.photometricWeight > 0.0 &&
+           mParams.photometricReference == PhotometricReference::Model;
+}
+
+std::vector<internal::IntensityLevel> FrameTracker::intensities(const cv::Mat& colour) const
+{
+    if (!usesColour()) return {};
+    return internal::intensityPyramid(colour, mParams.maxTrackedWidth, int(mParams.iterations.size()));
+}
+
+TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intrinsics, const cv::Mat& colour)
 {
     if (!mStarted) throw InputError("FrameTracker::track: start() has not set the first pose");
     if (depth.type() != CV_32FC1 || depth.empty())
@@ -100,15 +123,15 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     auto t0 = std::chrono::steady_clock::now();
     const auto& model = mSurface.extract(mScene, camera, mPose, {mParams.minDepth, mParams.maxDepth});
     const auto& target = mSplatter->splat(model, camera, mPose, mScene.voxelSize(), levels);
+    if (readsModelColour())
+        mReference = internal::intensityPyramidOf(mSplatter->intensity(model), levels);
     result.modelViewMs = elapsedMs(t0);
 
     t0 = std::chrono::steady_clock::now();
     const auto source = internal::pointPyramid(frameDepth, camera, levels);
+    std::vector<internal::IntensityLevel> frameIntensities = intensities(colour);
     const Pose initial = mParams.predictMotion ? mMotion : Pose::Identity();
-    const internal::IcpSolution icp =
-        mParams.method == TrackingMethod::OpenCv
-            ? internal::alignWithOpenCv(frameDepth, internal::levelDepth(target[0]), camera, source, target, initial, openCvSettings(mParams))
-            : internal::alignPointToPlane(source, target, initial, icpSettings(mParams));
+    const internal::IcpSolution icp = align(frameDepth, camera, source, target, frameIntensities, initial);
     result.alignMs = elapsedMs(t0);
 
     result.cameraToWorld = mPose * icp.sourceToTarget;
@@ -123,11 +146,33 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     if (result.state == TrackingState::Tracked) {
         mMotion = icp.sourceToTarget;
         mPose = result.cameraToWorld;
+        mReference = std::move(frameIntensities);
     } else {
         mMotion = Pose::Identity();
         result.cameraToWorld = mPose;
     }
     return result;
+}
+
+internal::IcpSolution FrameTracker::align(const cv::Mat& frameDepth, const Intrinsics& camera,
+                                         const std::vector<internal::PointLevel>& source,
+                                         const std::vector<internal::PointLevel>& target,
+                                         const std::vector<internal::IntensityLevel>& frameIntensities,
+                                         const Pose& initial) const
+{
+    const bool withColour = !frameIntensities.empty() && !mReference.empty();
+    switch (mParams.method) {
+    case TrackingMethod::OpenCv:
+    case TrackingMethod::OpenCvRgbd: {
+        const cv::Mat frameGrey = withColour ? internal::intensityBytes(frameIntensities[0]) : cv::Mat();
+        const cv::Mat referenceGrey = withColour ? internal::intensityBytes(mReference[0]) : cv::Mat();
+        return internal::alignWithOpenCv(frameDepth, internal::levelDepth(target[0]), camera, source, target, initial,
+                                         openCvSettings(mParams), frameGrey, referenceGrey);
+    }
+    case TrackingMethod::PointToPlane: break;
+    }
+    const internal::IntensityPair pair{frameIntensities, mReference};
+    return internal::alignPointToPlane(source, target, initial, icpSettings(mParams), withColour ? &pair : nullptr);
 }
 
 TrackingResult FrameTracker::check(TrackingResult r, size_t sourcePoints, bool wellPosed) const

@@ -38,12 +38,23 @@ namespace vdbpaint {
 
 namespace internal {
 class ModelSplatter;
-}
+struct IntensityLevel;
+struct IcpSolution;
+struct PointLevel;
+} // namespace internal
 
 /// How a frame is aligned to the model view.
 enum class TrackingMethod {
     PointToPlane, ///< our ICP (internal/PointToPlaneIcp.h)
     OpenCv,       ///< OpenCV contrib's cv::rgbd::ICPOdometry on the same two depth images, for comparison
+    OpenCvRgbd,   ///< OpenCV contrib's cv::rgbd::RgbdICPOdometry: ICP plus the photometric term against the
+                  ///< last tracked frame's intensity, for comparison (ICP alone for frames without colour)
+};
+
+/// What our ICP's photometric term compares a frame's intensity with.
+enum class PhotometricReference {
+    LastFrame, ///< the last tracked frame's colour
+    Model,     ///< the fused colour of the model view
 };
 
 struct TrackingParams {
@@ -59,6 +70,11 @@ struct TrackingParams {
     double maxNormalAngleDegrees = 20.0; ///< between a point's normal and its correspondence's
     double huberDelta = 0.0025;         ///< metres: larger point-to-plane distances are weighted down (Huber)
     bool predictMotion = true;          ///< start ICP from the last pose moved by the last frame's motion
+    /// Our ICP's photometric term: the weight of a squared intensity difference (intensities in
+    /// [0, 1]) between the frame and the last tracked frame against a squared point-to-plane
+    /// distance (metres); 0: depth only. Frames without colour are tracked on depth alone.
+    double photometricWeight = 0.0;
+    PhotometricReference photometricReference = PhotometricReference::LastFrame;
     // Loss detection:
     double minInlierFraction = 0.2;     ///< correspondences / frame points with a normal (full resolution)
     size_t minInliers = 200;            ///< correspondences at full resolution
@@ -93,18 +109,32 @@ public:
     ~FrameTracker();
     FrameTracker(FrameTracker&&) noexcept;
 
-    /// Sets the pose of the frame that starts the model; tracking starts from it.
-    void start(const Pose& cameraToWorld);
+    /// Sets the pose of the frame that starts the model; tracking starts from it. Its @a colour
+    /// (CV_8UC3 RGB, the depth's size; may be empty) is the first reference of a photometric term.
+    void start(const Pose& cameraToWorld, const cv::Mat& colour = cv::Mat());
     bool started() const { return mStarted; }
     /// The last good pose.
     const Pose& pose() const { return mPose; }
+    /// Whether tracking reads the scene's colour grid (the photometric term against the model):
+    /// the integrator must flush after each frame.
+    bool readsModelColour() const;
 
-    /// Tracks a depth image (CV_32FC1 metres, 0 = invalid) against the model. Requires start().
+    /// Tracks a depth image (CV_32FC1 metres, 0 = invalid) against the model, with its @a colour
+    /// (CV_8UC3 RGB registered to the depth; may be empty) where a photometric term is asked
+    /// for. Requires start().
     /// @throw InputError when called before start() or with a depth image of another type.
-    TrackingResult track(const cv::Mat& depth, const Intrinsics& intrinsics);
+    TrackingResult track(const cv::Mat& depth, const Intrinsics& intrinsics, const cv::Mat& colour = cv::Mat());
 
 private:
     TrackingResult check(TrackingResult result, size_t sourcePoints, bool wellPosed) const;
+    bool usesColour() const;
+    /// The frame's motion from @a initial by the chosen method, with the photometric term where
+    /// both the frame and the reference have intensities.
+    internal::IcpSolution align(const cv::Mat& frameDepth, const Intrinsics& camera,
+                                const std::vector<internal::PointLevel>& source,
+                                const std::vector<internal::PointLevel>& target,
+                                const std::vector<internal::IntensityLevel>& frameIntensities, const Pose& initial) const;
+    std::vector<internal::IntensityLevel> intensities(const cv::Mat& colour) const;
 
     const Scene& mScene;
     TrackingParams mParams;
@@ -112,6 +142,7 @@ private:
     std::unique_ptr<internal::ModelSplatter> mSplatter; ///< their maps, buffers kept between frames
     Pose mPose = Pose::Identity();
     Pose mMotion = Pose::Identity(); ///< last frame's camera motion, in the last camera's frame
+    std::vector<internal::IntensityLevel> mReference; ///< intensity of the frame at mPose (photometric term)
     bool mStarted = false;
 };
 

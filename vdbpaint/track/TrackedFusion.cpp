@@ -42,10 +42,10 @@ TrackedFrameFusion::TrackedFrameFusion(const SequenceReader& sequence, const Sce
 void TrackedFrameFusion::track(RgbdFrame& frame)
 {
     if (!mTracker.started()) {
-        mTracker.start(frame.cameraToWorld);
+        mTracker.start(frame.cameraToWorld, frame.color);
         return;
     }
-    mLastTracking = mTracker.track(frame.depth, frame.intrinsics);
+    mLastTracking = mTracker.track(frame.depth, frame.intrinsics, frame.color);
     const TrackingResult& r = *mLastTracking;
     mReport.trackingMs.push_back(r.modelViewMs + r.alignMs);
     spdlog::debug("{}: {} inliers ({:.0f} %), residual {:.2f} mm, {:.3f} m, {:.2f} deg, {} steps, model view {:.1f} ms, "
@@ -72,6 +72,7 @@ std::optional<RgbdFrame> TrackedFrameFusion::fuseFrame(size_t index, const Frame
         if (observe) observe(frame);
         const auto t0 = std::chrono::steady_clock::now();
         mIntegrator.integrate(frame);
+        if (mTracker.readsModelColour()) mIntegrator.flush(); // the next frame's model view reads the colour grid
         mReport.integrationMs.push_back(elapsedMs(t0));
         ++mReport.fused;
         mReport.trajectory.push_back({trajectoryTime(mSequence, index), frame.cameraToWorld});

@@ -108,6 +108,24 @@ void ModelSplatter::resolve(PointLevel& level) const
     });
 }
 
+cv::Mat ModelSplatter::intensity(const std::vector<SurfacePoint>& points) const
+{
+    const Intrinsics& k = mPyramid[0].intrinsics;
+    cv::Mat image(k.height, k.width, CV_32FC1);
+    tbb::parallel_for(tbb::blocked_range<int>(0, k.height, 8), [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v) {
+            float* row = image.ptr<float>(v);
+            for (int u = 0; u < k.width; ++u) {
+                const std::optional<size_t> i = mSplat.pointAt(u, v);
+                const auto& c = i ? points[*i].colour : std::array<uint8_t, 3>{};
+                // Rec. 601 luma, as cv::cvtColor's RGB2GRAY.
+                row[u] = i ? (0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2]) / 255.0f : kNaN;
+            }
+        }
+    });
+    return image;
+}
+
 cv::Mat levelDepth(const PointLevel& level)
 {
     cv::Mat depth = cv::Mat::zeros(level.points.size(), CV_32FC1);

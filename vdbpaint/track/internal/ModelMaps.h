@@ -25,6 +25,10 @@ public:
     const std::vector<PointLevel>& splat(const std::vector<SurfacePoint>& points, const Intrinsics& camera,
                                          const Pose& cameraToWorld, double voxelSize, int levels);
 
+    /// The intensity of the fused colour (in [0, 1]; NaN where no point) of each pixel of level 0
+    /// of the last splat() of @a points (the same points).
+    cv::Mat intensity(const std::vector<SurfacePoint>& points) const;
+
 private:
     void resolve(PointLevel& level) const;
 
