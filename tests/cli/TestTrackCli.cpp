@@ -135,3 +135,41 @@ TEST(TrackCli, PosesOutAFolderWritesTheSevenScenesLayout)
         EXPECT_TRUE(written.matrix().isApprox(original.matrix(), 1e-8)) << name;
     }
 }
+
+TEST(TrackCli, PhotometricOptionErrorsNameTheOption)
+{
+    TempDir tmp;
+    // Checked before the sequence is opened, so no sequence is needed.
+    for (const std::string bad : {"--track-photometric -0.5", "--track-photometric heavy",
+                                  "--track-photometric-reference elsewhere", "--tracker opencv-colour"}) {
+        const CliResult r = runCli(tmp.path, "fuse . --track -o s.vdb " + bad);
+        EXPECT_NE(r.rc, 0) << bad;
+        EXPECT_NE(r.err.find(bad.substr(0, bad.find(' '))), std::string::npos) << bad << ": " << r.err;
+        EXPECT_FALSE(fs::exists(tmp.path / "s.vdb")) << bad;
+    }
+}
+
+TEST(TrackCli, PhotometricTrackingOfTheSampleIsDeterministicAndMatchesTheRenderedOne)
+{
+    TempDir tmp;
+    makeSequence(tmp.path);
+    const std::string fuse = std::string(kFuse) + " --track --track-photometric 0.3 --track-photometric-reference ";
+    for (const std::string reference : {"frame", "model"}) {
+        const CliResult a = runCli(tmp.path, fuse + reference + " -o a.vdb --poses-out a.txt", "a-" + reference);
+        ASSERT_EQ(a.rc, 0) << a.all();
+        EXPECT_NE(a.out.find("tracked 24 frames: 0 lost"), std::string::npos) << a.out;
+        const CliResult b = runCli(tmp.path, fuse + reference + " --threads 1 -o b.vdb --poses-out b.txt", "b-" + reference);
+        ASSERT_EQ(b.rc, 0) << b.all();
+        EXPECT_EQ(readText(tmp.path / "a.txt"), readText(tmp.path / "b.txt")) << reference;
+        // Against the last frame the term drifts (1.6 degrees after 24 frames, docs/performance.md):
+        // only the model's colour is held to the depth-only tracker's bounds.
+        if (reference == "model") {
+            const PoseDifference d = largestDifference(readTumTrajectory(tmp.path / "a.txt"), readTumTrajectory(tmp.path / "gt.txt"));
+            EXPECT_LT(d.metres, 0.01);
+            EXPECT_LT(d.degrees, 1.0);
+        }
+    }
+    const CliResult rgbd = runCli(tmp.path, std::string(kFuse) + " --track --tracker opencv-rgbd -o c.vdb", "rgbd");
+    ASSERT_EQ(rgbd.rc, 0) << rgbd.all();
+    EXPECT_NE(rgbd.out.find("tracked 24 frames:"), std::string::npos) << rgbd.out;
+}
