@@ -81,7 +81,7 @@ void FrameTracker::start(const Pose& cameraToWorld, const cv::Mat& colour)
 {
     mPose = cameraToWorld;
     mMotion = Pose::Identity();
-    mReference = intensities(colour);
+    mReference = readsModelColour() ? std::vector<internal::IntensityLevel>{} : intensities(colour);
     mStarted = true;
 }
 
@@ -146,7 +146,7 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     if (result.state == TrackingState::Tracked) {
         mMotion = icp.sourceToTarget;
         mPose = result.cameraToWorld;
-        mReference = std::move(frameIntensities);
+        if (!readsModelColour()) mReference = std::move(frameIntensities); // the next frame's reference
     } else {
         mMotion = Pose::Identity();
         result.cameraToWorld = mPose;

@@ -21,8 +21,10 @@
 /// from the last good pose moved on by the last frame's motion. The result is checked: too few
 /// correspondences, a high residual, a jump larger than a camera moves between frames or a
 /// singular system mark the frame lost; the tracker then keeps the last good pose (and forgets
-/// the motion), so the next frame is tracked against the model from there. Deterministic: the
-/// same frames give the same poses whatever the thread count.
+/// the motion), so the next frame is tracked against the model from there. Optionally
+/// (photometricWeight) the frame's intensity joins the ICP, compared with the last tracked
+/// frame's or with the model view's fused colour. Deterministic: the same frames give the same
+/// poses whatever the thread count.
 
 #include "vdbpaint/core/Camera.h"
 #include "vdbpaint/render/SurfacePoints.h"
