@@ -2,6 +2,9 @@
 
 #include "vdbpaint/render/RayCaster.h"
 #include "vdbpaint/render/SurfacePoints.h"
+#include "vdbpaint/scene/SdfGradient.h"
+
+#include <openvdb/tree/LeafManager.h>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -37,7 +40,55 @@ double median(std::vector<double> v)
     return v[v.size() / 2];
 }
 
+/// The points of the file comment of SurfacePoints.h, voxel by voxel through accessors, in the
+/// same order (leaf, then voxel): what the extraction's per-leaf shortcuts must give.
+std::vector<SurfacePoint> referencePoints(const Scene& scene, double bandVoxels)
+{
+    const float band = float(bandVoxels * scene.voxelSize());
+    const openvdb::Vec3d o = scene.indexOrigin();
+    const openvdb::FloatGrid::ConstAccessor sdf = scene.sdf->getConstAccessor();
+    const openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(scene.sdf->tree());
+    std::vector<SurfacePoint> points;
+    for (size_t i = 0; i < leaves.leafCount(); ++i)
+        for (auto it = leaves.leaf(i).cbeginValueOn(); it; ++it) {
+            const float s = *it;
+            if (std::abs(s) > band) continue;
+            const openvdb::Vec3f g = bandSdfGradient(sdf, it.getCoord(), s);
+            const float g2 = g.lengthSqr();
+            const openvdb::Vec3f step = g * (s / g2);
+            if (!(g2 > 0.0f) || step.lengthSqr() > 1.5f * 1.5f) continue; // SurfacePoints.cpp's longest step
+            const openvdb::Coord ijk = it.getCoord();
+            const Eigen::Vector3d index(ijk.x() - step.x(), ijk.y() - step.y(), ijk.z() - step.z());
+            const Eigen::Vector3d world = Eigen::Vector3d(o.x(), o.y(), o.z()) + scene.voxelSize() * index;
+            const Eigen::Vector3d normal = Eigen::Vector3d(g.x(), g.y(), g.z()) / std::sqrt(double(g2));
+            std::array<uint8_t, 3> rgb{};
+            const openvdb::Vec3f c = scene.color->getConstAccessor().getValue(ijk);
+            for (int k = 0; k < 3; ++k) rgb[size_t(k)] = uint8_t(std::clamp(c[k] * 255.0f + 0.5f, 0.0f, 255.0f));
+            points.push_back({world.cast<float>(), normal.cast<float>(), ijk, rgb});
+        }
+    return points;
+}
+
 } // namespace
+
+TEST(SurfacePoints, EachObservedVoxelNearTheZeroCrossingGivesItsNewtonStep)
+{
+    const Scene scene = fusedSphere();
+    ASSERT_TRUE(scene.color);
+    for (double band : {kSurfaceBandVoxels, kPictureBandVoxels}) {
+        VisibleSurface surface(band);
+        const auto& points = surface.extractAll(scene);
+        const auto expected = referencePoints(scene, band);
+        ASSERT_GT(expected.size(), 1000u);
+        ASSERT_EQ(points.size(), expected.size()) << band;
+        for (size_t i = 0; i < points.size(); ++i) {
+            ASSERT_EQ(points[i].voxel, expected[i].voxel) << i;
+            ASSERT_EQ(points[i].position, expected[i].position) << i;
+            ASSERT_EQ(points[i].normal, expected[i].normal) << i;
+            ASSERT_EQ(points[i].colour, expected[i].colour) << i;
+        }
+    }
+}
 
 TEST(SurfacePoints, LieOnTheFusedSphereAndFaceTheCamera)
 {

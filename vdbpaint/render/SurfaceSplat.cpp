@@ -12,8 +12,6 @@ namespace vdbpaint {
 
 namespace {
 
-constexpr uint64_t kEmpty = std::numeric_limits<uint64_t>::max();
-
 /// The bits of a non-negative float, which order as the floats do.
 uint32_t bitsOf(float value)
 {
@@ -75,14 +73,6 @@ void SurfaceSplat::render(const std::vector<SurfacePoint>& points, const Intrins
         std::memcpy(&nearest, &bits, sizeof nearest);
         if (f.depth <= nearest + sameSurface) keepSmallest(mCentred[pixel], key(offset2, i));
     });
-}
-
-std::optional<size_t> SurfaceSplat::pointAt(int u, int v) const
-{
-    if (u < 0 || v < 0 || u >= mCamera.width || v >= mCamera.height) return std::nullopt;
-    const uint64_t k = mCentred[size_t(v) * size_t(mCamera.width) + size_t(u)].load(std::memory_order_relaxed);
-    if (k == kEmpty) return std::nullopt;
-    return size_t(k & 0xffffffffu);
 }
 
 RenderedView SurfaceSplat::renderedView(const std::vector<SurfacePoint>& points) const

@@ -39,7 +39,14 @@ public:
                 double voxelSize);
 
     /// The index (into the rendered points) of the point pixel (@a u, @a v) shows, if any.
-    std::optional<size_t> pointAt(int u, int v) const;
+    /// Inline: the views call it for every pixel.
+    std::optional<size_t> pointAt(int u, int v) const
+    {
+        if (u < 0 || v < 0 || u >= mCamera.width || v >= mCamera.height) return std::nullopt;
+        const uint64_t k = mCentred[size_t(v) * size_t(mCamera.width) + size_t(u)].load(std::memory_order_relaxed);
+        if (k == kEmpty) return std::nullopt;
+        return size_t(k & 0xffffffffu);
+    }
     /// The rendered points and their normals in the camera's frame (x right, y down, z forward).
     const std::vector<Eigen::Vector3f>& inCamera() const { return mInCamera; }
     const std::vector<Eigen::Vector3f>& normalsInCamera() const { return mNormals; }
@@ -65,6 +72,8 @@ private:
         float u, v, depth;
         int32_t x0, x1, y0, y1;
     };
+
+    static constexpr uint64_t kEmpty = ~uint64_t(0); ///< a pixel without a point
 
     Intrinsics mCamera;
     std::vector<Eigen::Vector3f> mInCamera, mNormals;
