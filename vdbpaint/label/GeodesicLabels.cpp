@@ -164,18 +164,32 @@ void checkGeodesicParams(const GeodesicParams& p)
         throw InputError(fmt::format("geodesic convex factor must be in [0, 1], got {}", p.convexFactor));
 }
 
-openvdb::Int32Grid::Ptr geodesicLabels(const Scene& scene, const GeodesicParams& params, GeodesicStats* stats)
+GeodesicPartition::GeodesicPartition(const Scene& scene, const GeodesicParams& params)
 {
     checkGeodesicParams(params);
-    openvdb::Int32Grid::Ptr grid = scene.createLabelGrid("geodesic_label");
-    grid->setTree(std::make_shared<internal::IndexTree>(scene.sdf->tree(), 0, openvdb::TopologyCopy()));
-    const std::vector<internal::SurfaceVoxel> voxels = internal::numberSurfaceVoxels(scene, grid->tree());
-    std::vector<int32_t> labels = internal::seedLabels(scene, grid->tree(), voxels.size());
+    mIndex = scene.createLabelGrid("geodesic_label");
+    mIndex->setTree(std::make_shared<internal::IndexTree>(scene.sdf->tree(), 0, openvdb::TopologyCopy()));
+    const std::vector<internal::SurfaceVoxel> voxels = internal::numberSurfaceVoxels(scene, mIndex->tree());
+    mVoxels = voxels.size();
+    mGraph = std::make_unique<internal::SurfaceAdjacency>(internal::surfaceAdjacency(mIndex->tree(), voxels, params));
+}
+
+GeodesicPartition::~GeodesicPartition() = default;
+
+openvdb::Int32Grid::Ptr GeodesicPartition::labels(const Scene& scene, GeodesicStats* stats) const
+{
+    std::vector<int32_t> labels = internal::seedLabels(scene, mIndex->tree(), mVoxels);
     const size_t seeds = size_t(std::count_if(labels.begin(), labels.end(), [](int32_t l) { return l > 0; }));
-    const size_t reached = seeds == 0 ? 0 : internal::spreadFromSeeds(internal::surfaceAdjacency(grid->tree(), voxels, params), labels);
+    const size_t reached = seeds == 0 ? 0 : internal::spreadFromSeeds(*mGraph, labels);
+    openvdb::Int32Grid::Ptr grid = mIndex->deepCopy();
     internal::writeLabels(grid->tree(), labels);
-    if (stats) *stats = {voxels.size(), seeds, reached};
+    if (stats) *stats = {mVoxels, seeds, reached};
     return grid;
+}
+
+openvdb::Int32Grid::Ptr geodesicLabels(const Scene& scene, const GeodesicParams& params, GeodesicStats* stats)
+{
+    return GeodesicPartition(scene, params).labels(scene, stats);
 }
 
 std::shared_ptr<const UnarySource> geodesicUnary(openvdb::Int32Grid::ConstPtr labels, float cost)

@@ -41,9 +41,30 @@ struct GeodesicStats {
 /// @throw InputError naming the parameter when one is out of range.
 void checkGeodesicParams(const GeodesicParams& params);
 
-/// The class of the cheapest user label (scene.userLabel) for every surface voxel a path reaches,
-/// active there; inactive and 0 elsewhere. TBB-parallel over the sdf's leaves but for the
-/// Dijkstra itself. @throw InputError as checkGeodesicParams.
+namespace internal {
+struct SurfaceAdjacency;
+}
+
+/// The surface graph of a scene and its step costs, built once (they depend on the geometry and
+/// colours only), and the partition the scene's user labels give on it, as often as they change.
+class GeodesicPartition {
+public:
+    /// @throw InputError as checkGeodesicParams.
+    GeodesicPartition(const Scene& scene, const GeodesicParams& params);
+    ~GeodesicPartition();
+    /// The class of the cheapest user label (scene.userLabel) for every surface voxel a path
+    /// reaches, active there; inactive and 0 elsewhere. @a scene must have the geometry the
+    /// partition was built from.
+    openvdb::Int32Grid::Ptr labels(const Scene& scene, GeodesicStats* stats = nullptr) const;
+
+private:
+    openvdb::Int32Grid::Ptr mIndex; ///< each surface voxel's number, inactive elsewhere
+    size_t mVoxels = 0;
+    std::unique_ptr<internal::SurfaceAdjacency> mGraph;
+};
+
+/// GeodesicPartition(scene, params).labels(scene, stats): TBB-parallel over the sdf's leaves but
+/// for the Dijkstra itself.
 openvdb::Int32Grid::Ptr geodesicLabels(const Scene& scene, const GeodesicParams& params, GeodesicStats* stats = nullptr);
 
 /// The unaries of a geodesic prior: each voxel active in @a labels costs 0 for its class and

@@ -245,6 +245,7 @@ void MeanFieldSolver::refresh()
         mScene.labelQ->setName("label_q");
         mScene.labelQ->setTransform(mScene.transform());
     }
+    mGeodesicPartition.reset(); // its surface graph is the geometry's, made again when next needed
     const std::vector<openvdb::CoordBBox> changed = followBand(mScene);
     mNormals = unitNormals(*mScene.sdf);
     rebuildLeaves();
@@ -379,7 +380,8 @@ MeanFieldStepStats MeanFieldSolver::step(const openvdb::CoordBBox& region) { ret
 void MeanFieldSolver::refreshGeodesicPrior()
 {
     mGeodesicStale = false;
-    std::shared_ptr<const UnarySource> prior = geodesicUnary(geodesicLabels(mScene, mParams.geodesic), float(mParams.thetaGeodesic));
+    if (!mGeodesicPartition) mGeodesicPartition = std::make_unique<GeodesicPartition>(mScene, mParams.geodesic);
+    std::shared_ptr<const UnarySource> prior = geodesicUnary(mGeodesicPartition->labels(mScene), float(mParams.thetaGeodesic));
     // Below every other source: an enclose gesture or the forest overrides it.
     const auto it = std::find(mSources.begin(), mSources.end(), mGeodesicPrior);
     if (mGeodesicPrior && it != mSources.end()) *it = prior;

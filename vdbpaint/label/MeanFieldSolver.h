@@ -198,6 +198,7 @@ private:
     std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
     std::vector<const int64_t*> mNeighbourQ; ///< the same positions' Q buffers as steps read them
     std::unique_ptr<internal::SegmentSupports> mSegments;
+    std::unique_ptr<GeodesicPartition> mGeodesicPartition; ///< made at the first prior, dropped by refresh()
     std::shared_ptr<const UnarySource> mGeodesicPrior; ///< first of mSources once made
     bool mGeodesicStale = true;
     void refreshGeodesicPrior();
