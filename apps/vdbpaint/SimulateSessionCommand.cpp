@@ -182,7 +182,19 @@ void addSimulateSessionCommand(CLI::App& app)
                     ->check(positive())
                     ->capture_default_str();
     cmd->add_flag("--instances", a->instances, "Every ground-truth object (gt_instance) its own class; writes OUTPUT.classes");
-    cmd->add_flag("--guided", a->guided, "The user paints where the labels are least sure (suggestions, no ground truth)");
+    cmd->add_flag("--guided", a->guided,
+                  "The user paints where the suggestions say: the largest surface far, in geodesic path cost, from every label");
+    cmd->add_option("--suggest-threshold", a->session.suggestions.threshold,
+                    "--guided: path cost (as --geo-*) from which surface counts as unknown")
+        ->check(positive())
+        ->capture_default_str();
+    cmd->add_option("--suggest-cap", a->session.suggestions.cap, "--guided: most an unknown voxel weighs, path cost")
+        ->check(positive())
+        ->capture_default_str();
+    cmd->add_option("--suggest-min-voxels", a->session.suggestions.minVoxels,
+                    "--guided: while no unknown region has this many surface voxels, the threshold halves (0: never)")
+        ->check(between(0, 1e9))
+        ->capture_default_str();
     cmd->add_flag("--random", a->random, "The user paints ground-truth voxels drawn at random");
     cmd->add_option("--seed", a->session.seed, "Seed of the random user")->capture_default_str();
     cmd->add_option("--iterations", a->session.maxIterations, "At most this many mean-field iterations per round")

@@ -1,6 +1,6 @@
-// The viewer's painting aids: where to paint next (paint suggestions from Q's uncertainty), the
-// surface segments shown in colour, the provenance of the labels (painted, propagated, forest)
-// shown in colour, and the snap brush that paints whole segments.
+// The viewer's painting aids: where to paint next (paint suggestions, far from every stroke along
+// the surface), the surface segments shown in colour, the provenance of the labels (painted,
+// propagated, forest) shown in colour, and the snap brush that paints whole segments.
 #include "viewer/Viewer.h"
 
 #include "vdbpaint/label/SegmentPaint.h"
@@ -40,15 +40,17 @@ void Viewer::nextSuggestion()
 
 void Viewer::startSuggestions()
 {
-    // A second or more on a room: the worker reads a copy of the labels that mean-field and the
-    // brush change meanwhile, and the sdf (fusion waits for it).
+    // A second or more on a room: the worker reads a copy of the user labels, which the brush
+    // changes meanwhile, and the sdf and colours (fusion waits for it).
     auto snapshot = std::make_shared<Scene>(mSession->scene());
-    for (openvdb::Int32Grid::Ptr* grid : {&snapshot->userLabel, &snapshot->forestLabel})
-        if (*grid) *grid = (*grid)->deepCopy();
-    if (snapshot->labelQ) snapshot->labelQ = snapshot->labelQ->deepCopy();
+    if (snapshot->userLabel) snapshot->userLabel = snapshot->userLabel->deepCopy();
+    GeodesicSuggestionParams params;
+    params.radius = mBrushRadius;
     mSuggestionGeneration = mLabelGeneration;
     mSuggestionStart = Clock::now();
-    mSuggesting = std::async(std::launch::async, [snapshot] { return suggestPaintSpots(*snapshot, SuggestionParams{}, kSuggestionCount); });
+    mSuggesting = std::async(std::launch::async, [snapshot, params] {
+        return suggestGeodesicSpots(*snapshot, GeodesicParams{}, params, kSuggestionCount);
+    });
     message("looking for paint suggestions");
 }
 
@@ -69,7 +71,7 @@ void Viewer::takeSuggestions()
 void Viewer::showNextSuggestion(const std::string& note)
 {
     if (mSuggestions->empty()) {
-        message("no suggestions: no uncertain surface is left away from the strokes" + note);
+        message("no suggestions: every surface is near a stroke along the surface" + note);
         return;
     }
     const size_t i = mNextSuggestion++ % mSuggestions->size();

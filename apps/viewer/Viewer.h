@@ -15,7 +15,7 @@
 
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
-#include "vdbpaint/label/Suggestions.h"
+#include "vdbpaint/label/GeodesicSuggestions.h"
 #include "vdbpaint/render/SurfaceSplat.h"
 #include "vdbpaint/render/SurfaceView.h"
 #include "vdbpaint/session/EventScript.h"

@@ -105,7 +105,8 @@ TEST(SimulateSessionCli, BadInputIsAnErrorAndWritesNothing)
     }
     EXPECT_NE(runCli(tmp.path, "simulate-session bare.vdb -o x.strokes --curve x.tsv").err.find("bare.vdb"), std::string::npos);
     for (const char* args : {"--per-round 0", "--per-round -2", "--radius 0", "--radius -0.05", "--rounds 0", "--iterations 0",
-                             "--guided --random", "--per-round many"}) {
+                             "--guided --random", "--per-round many", "--guided --suggest-threshold 0",
+                             "--guided --suggest-cap 0.1", "--guided --suggest-min-voxels -1"}) {
         const CliResult r = runCli(tmp.path, std::string("simulate-session s.vdb -o x.strokes --curve x.tsv ") + args);
         EXPECT_NE(r.rc, 0) << args;
         EXPECT_LT(r.rc, 128) << args << ": crashed";

@@ -229,7 +229,7 @@ TEST(ViewerScript, AFailedSaveAtTheQuitPromptKeepsTheWindowOpen)
     EXPECT_TRUE(std::filesystem::exists(dir.path / "slab.autosave.vdb")) << r.out;
 }
 
-TEST(ViewerScript, TheSuggestionKeyTurnsTheCameraToTheNextUncertainSpot)
+TEST(ViewerScript, TheSuggestionKeyTurnsTheCameraToTheNextSuggestedSpot)
 {
     TempDir dir;
     // From the reset camera (above the slab, 55 degrees down) g turns to a spot face-on; the
@@ -238,7 +238,7 @@ TEST(ViewerScript, TheSuggestionKeyTurnsTheCameraToTheNextUncertainSpot)
     ASSERT_EQ(r.rc, 0) << r.out;
     const size_t first = r.out.find("suggestion 1 of ");
     ASSERT_NE(first, std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("uncertain surface voxels", first), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("in path cost from every label", first), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("found in", first), std::string::npos) << r.out;
     const size_t second = r.out.find("suggestion ", r.out.find('\n', first));
     ASSERT_NE(second, std::string::npos) << "the second press: " << r.out;

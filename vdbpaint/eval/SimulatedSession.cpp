@@ -1,7 +1,7 @@
 #include "vdbpaint/eval/SimulatedSession.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/label/Suggestions.h"
+#include "vdbpaint/label/GeodesicSuggestions.h"
 #include "vdbpaint/label/VoxelRegions.h"
 
 #include <fmt/format.h>
@@ -11,6 +11,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -128,30 +130,31 @@ int nearestGroundTruth(openvdb::Int32Grid::ConstAccessor& gt, const Coord& ijk, 
     return 0;
 }
 
-/// Paints the suggested spots one after the other (each call sees the dabs before it).
-std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const openvdb::Int32Grid& gt, const SessionParams& params)
+/// The guided user's suggestion parameters: a spot covers a dab.
+GeodesicSuggestionParams suggestionParams(const SessionParams& params)
+{
+    GeodesicSuggestionParams suggest = params.suggestions;
+    suggest.radius = params.radius;
+    return suggest;
+}
+
+/// Paints the spots a GeodesicSuggester proposes one after the other, each covered once painted
+/// or passed over (no ground truth near it), so the next moves away from it.
+std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const GeodesicPartition& partition,
+                               const openvdb::Int32Grid& gt, const SessionParams& params)
 {
     openvdb::Int32Grid::ConstAccessor truth = gt.getConstAccessor();
-    SuggestionParams suggest;
-    suggest.radius = params.radius;
+    GeodesicSuggester suggester(scene, partition, suggestionParams(params));
     const std::vector<Coord> around = offsetsByDistance(std::max(2, static_cast<int>(std::floor(2.0 * params.radius / gt.voxelSize()[0]))));
-    std::set<Coord> passed; // spots without ground truth nearby
     std::vector<Stroke> dabs;
     while (dabs.size() < size_t(params.perRound)) {
-        bool painted = false;
-        for (const Suggestion& s : suggestPaintSpots(scene, suggest, std::numeric_limits<size_t>::max())) {
-            if (passed.count(s.ijk)) continue;
-            const int cls = nearestGroundTruth(truth, s.ijk, around);
-            if (cls == 0) {
-                passed.insert(s.ijk);
-                continue;
-            }
-            dabs.push_back(dabAt(s.position, cls, params.radius));
+        const std::optional<Suggestion> s = suggester.next();
+        if (!s) break;
+        suggester.cover(s->ijk);
+        if (const int cls = nearestGroundTruth(truth, s->ijk, around); cls != 0) {
+            dabs.push_back(dabAt(s->position, cls, params.radius));
             applyStroke(scene, solver, dabs.back());
-            painted = true;
-            break;
         }
-        if (!painted) break;
     }
     return dabs;
 }
@@ -163,6 +166,7 @@ void checkParams(const Scene& scene, const openvdb::Int32Grid& gt, const Session
     if (!(p.radius > 0) || !std::isfinite(p.radius)) throw InputError(fmt::format("dab radius must be positive, got {}", p.radius));
     if (p.maxIterations < 1) throw InputError(fmt::format("iterations must be at least 1, got {}", p.maxIterations));
     if (scene.classes.size() < 2) throw InputError("the scene has no classes to paint");
+    if (p.user == SessionUser::Guided) checkGeodesicSuggestionParams(suggestionParams(p));
     for (auto it = gt.cbeginValueOn(); it; ++it)
         if (*it != 0 && !scene.classes.contains(*it))
             throw InputError(fmt::format("ground-truth class {} is not in the class table", *it));
@@ -183,6 +187,8 @@ std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& 
     checkParams(scene, groundTruth, params);
     auto start = std::chrono::steady_clock::now();
     MeanFieldSolver solver(scene, meanField);
+    std::unique_ptr<GeodesicPartition> partition;
+    if (params.user == SessionUser::Guided) partition = std::make_unique<GeodesicPartition>(scene, meanField.geodesic);
     const std::vector<GtVoxel> paintable = paintableGroundTruth(scene, groundTruth);
     std::mt19937_64 rng(params.seed);
     std::vector<Stroke> strokes;
@@ -194,7 +200,7 @@ std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& 
     while (row.round < params.rounds && row.scores.correct < row.scores.evaluated) {
         start = std::chrono::steady_clock::now();
         std::vector<Stroke> dabs;
-        if (params.user == SessionUser::Guided) dabs = guidedDabs(scene, solver, groundTruth, params);
+        if (params.user == SessionUser::Guided) dabs = guidedDabs(scene, solver, *partition, groundTruth, params);
         else {
             dabs = params.user == SessionUser::Random ? randomDabs(scene, paintable, rng, params) : correctiveDabs(scene, groundTruth, params);
             for (const Stroke& d : dabs) applyStroke(scene, solver, d);

@@ -8,9 +8,10 @@
 /// - Corrective: the wrong ground-truth voxels (gt != 0 and label != gt), in regions
 ///   (label/VoxelRegions.h: 26-connected, one gt class each); a dab at the most interior voxel of
 ///   each of the @c perRound largest regions.
-/// - Guided: the spots suggestPaintSpots (label/Suggestions.h) proposes from Q alone, painted one
-///   after the other (so the next suggestion moves away from the last dab) with the class of the
-///   nearest ground-truth voxel within 2 voxels (a spot without one is passed over).
+/// - Guided: the spots a GeodesicSuggester (label/GeodesicSuggestions.h) proposes from the
+///   scene's surface and user labels alone, painted one after the other (each covered, so the
+///   next moves away from it) with the class of the nearest ground-truth voxel within two dab
+///   radii (a spot without one is passed over). The surface graph is meanField.geodesic's.
 /// - Random: @c perRound ground-truth voxels drawn uniformly (std::mt19937_64 from @c seed, by
 ///   rejection, the same on every platform), with replacement.
 /// Dabs go on surface voxels only (|sdf| <= one voxel, what a brush paints), so every corrective
@@ -19,6 +20,7 @@
 /// is right, or when the user finds nothing to paint.
 
 #include "vdbpaint/eval/LabelEvaluation.h"
+#include "vdbpaint/label/GeodesicSuggestions.h"
 #include "vdbpaint/label/Labeling.h"
 #include "vdbpaint/scene/Scene.h"
 
@@ -37,6 +39,7 @@ struct SessionParams {
     double radius = 0.05;    ///< dab radius, metres, > 0
     uint64_t seed = 1;       ///< Random: seeds std::mt19937_64
     int maxIterations = 200; ///< per solve, >= 1
+    GeodesicSuggestionParams suggestions; ///< Guided: where to paint (its radius is @c radius)
 };
 
 struct SessionRound {

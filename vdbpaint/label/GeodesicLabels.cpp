@@ -82,35 +82,47 @@ std::vector<int32_t> seedLabels(const Scene& scene, const IndexTree& index, size
     return seeds;
 }
 
-/// Multi-source Dijkstra: @a labels holds the seeds' classes on entry and every reached voxel's
-/// class on return. Equal costs pop in voxel order, so the result is deterministic.
-size_t spreadFromSeeds(const SurfaceAdjacency& graph, std::vector<int32_t>& labels)
+using DijkstraEntry = std::pair<float, uint32_t>;
+using DijkstraFront = std::priority_queue<DijkstraEntry, std::vector<DijkstraEntry>, std::greater<DijkstraEntry>>;
+
+/// Dijkstra from @a front over @a graph, lowering @a distance; where @a labels is given, every
+/// voxel reached takes the label of the voxel it was reached from. Equal costs pop in voxel
+/// order, so the result is deterministic. Returns the voxels settled.
+size_t relax(const SurfaceAdjacency& graph, DijkstraFront& front, std::vector<float>& distance, std::vector<int32_t>* labels)
 {
-    using Entry = std::pair<float, uint32_t>;
-    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
+    size_t settled = 0;
+    while (!front.empty()) {
+        const auto [d, i] = front.top();
+        front.pop();
+        if (d > distance[i]) continue;
+        ++settled;
+        for (uint32_t k = graph.first[i]; k < graph.first[i + 1]; ++k) {
+            const uint32_t j = graph.target[k];
+            const float dj = d + graph.cost[k];
+            if (dj < distance[j]) {
+                distance[j] = dj;
+                if (labels) (*labels)[j] = (*labels)[i];
+                front.emplace(dj, j);
+            }
+        }
+    }
+    return settled;
+}
+
+/// Multi-source Dijkstra from the voxels with a label > 0 in @a labels: every voxel reached takes
+/// the class of its cheapest seed. Returns the path costs (infinity where none reaches).
+std::vector<float> spreadFromSeeds(const SurfaceAdjacency& graph, std::vector<int32_t>& labels, size_t* reached)
+{
+    DijkstraFront front;
     std::vector<float> distance(labels.size(), std::numeric_limits<float>::infinity());
     for (uint32_t i = 0; i < labels.size(); ++i)
         if (labels[i] > 0) {
             distance[i] = 0.0f;
             front.emplace(0.0f, i);
         }
-    size_t reached = 0;
-    while (!front.empty()) {
-        const auto [d, i] = front.top();
-        front.pop();
-        if (d > distance[i]) continue;
-        ++reached;
-        for (uint32_t k = graph.first[i]; k < graph.first[i + 1]; ++k) {
-            const uint32_t j = graph.target[k];
-            const float dj = d + graph.cost[k];
-            if (dj < distance[j]) {
-                distance[j] = dj;
-                labels[j] = labels[i];
-                front.emplace(dj, j);
-            }
-        }
-    }
-    return reached;
+    const size_t settled = relax(graph, front, distance, &labels);
+    if (reached) *reached = settled;
+    return distance;
 }
 
 class GeodesicUnarySource : public UnarySource {
@@ -180,11 +192,31 @@ openvdb::Int32Grid::Ptr GeodesicPartition::labels(const Scene& scene, GeodesicSt
 {
     std::vector<int32_t> labels = internal::seedLabels(scene, mIndex->tree(), mVoxels);
     const size_t seeds = size_t(std::count_if(labels.begin(), labels.end(), [](int32_t l) { return l > 0; }));
-    const size_t reached = seeds == 0 ? 0 : internal::spreadFromSeeds(*mGraph, labels);
+    size_t reached = 0;
+    internal::spreadFromSeeds(*mGraph, labels, &reached);
     openvdb::Int32Grid::Ptr grid = mIndex->deepCopy();
     internal::writeLabels(grid->tree(), labels);
     if (stats) *stats = {mVoxels, seeds, reached};
     return grid;
+}
+
+std::vector<float> GeodesicPartition::distances(const Scene& scene) const
+{
+    std::vector<int32_t> labels = internal::seedLabels(scene, mIndex->tree(), mVoxels);
+    return internal::spreadFromSeeds(*mGraph, labels, nullptr);
+}
+
+void GeodesicPartition::addSeeds(std::vector<float>& distances, const std::vector<uint32_t>& seeds) const
+{
+    if (distances.size() != mVoxels)
+        throw InputError(fmt::format("geodesic distances for {} voxels, but the surface has {}", distances.size(), mVoxels));
+    internal::DijkstraFront front;
+    for (const uint32_t i : seeds) {
+        if (i >= mVoxels) throw InputError(fmt::format("surface voxel {} does not exist ({} voxels)", i, mVoxels));
+        distances[i] = 0.0f;
+        front.emplace(0.0f, i);
+    }
+    internal::relax(*mGraph, front, distances, nullptr);
 }
 
 openvdb::Int32Grid::Ptr geodesicLabels(const Scene& scene, const GeodesicParams& params, GeodesicStats* stats)

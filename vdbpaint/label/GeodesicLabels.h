@@ -22,6 +22,7 @@
 #include "vdbpaint/scene/Scene.h"
 
 #include <memory>
+#include <vector>
 
 namespace vdbpaint {
 
@@ -56,6 +57,16 @@ public:
     /// reaches, active there; inactive and 0 elsewhere. @a scene must have the geometry the
     /// partition was built from.
     openvdb::Int32Grid::Ptr labels(const Scene& scene, GeodesicStats* stats = nullptr) const;
+
+    /// Each surface voxel's path cost to its cheapest user label, by voxel number (numbers());
+    /// infinity where no path reaches.
+    std::vector<float> distances(const Scene& scene) const;
+    /// Lowers @a distances (from distances()) to what they are once the surface voxels @a seeds
+    /// (numbers) are labelled too: a Dijkstra from the new seeds alone, exact, since a
+    /// multi-source distance is the least over the sources.
+    void addSeeds(std::vector<float>& distances, const std::vector<uint32_t>& seeds) const;
+    /// Each surface voxel's number, active on the surface voxels only.
+    const openvdb::Int32Grid& numbers() const { return *mIndex; }
 
 private:
     openvdb::Int32Grid::Ptr mIndex; ///< each surface voxel's number, inactive elsewhere
