@@ -15,9 +15,9 @@
 /// weighing the sum of its voxels' costs capped at @c cap (a voxel no path reaches weighs @c cap),
 /// so large unknown areas and those behind strong edges come first. The suggestion is the heaviest
 /// region's most interior voxel. Once no region has @c minVoxels voxels, the threshold halves
-/// (down to a sixteenth), so that coverage goes on at a finer scale. cover() makes a ball around a spot known, as a dab does, with an
-/// incremental Dijkstra (GeodesicPartition::addSeeds), so successive suggestions spread over the
-/// scene. Deterministic.
+/// (down to a sixteenth), so that coverage goes on at a finer scale. cover() makes a ball around
+/// a spot known, as a dab does, with an incremental Dijkstra (GeodesicPartition::addSeeds), so
+/// successive suggestions spread over the scene. Deterministic.
 
 #include "vdbpaint/label/GeodesicLabels.h"
 #include "vdbpaint/label/VoxelRegions.h"
@@ -34,7 +34,7 @@ struct Suggestion {
     openvdb::Vec3d position; ///< its centre, world metres
     double score = 0;        ///< its region's weight
     size_t voxels = 0;       ///< the region's surface voxels
-    std::string why;         ///< e.g. "1234 surface voxels at least 0.1 in path cost from every label (total 987.5), 6.2 voxels from their edge"
+    std::string why;         ///< e.g. "1234 surface voxels at least 0.2 in path cost from every label (total 987.5), 6.2 voxels from their edge"
 };
 
 struct GeodesicSuggestionParams {
