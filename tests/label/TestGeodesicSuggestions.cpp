@@ -82,7 +82,7 @@ TEST(GeodesicSuggestions, WithoutALargeRegionTheThresholdHalvesDownToASixteenth)
     const std::optional<Suggestion> first = suggester.next();
     ASSERT_TRUE(first);
     EXPECT_NE(first->why.find("at least 0.02 "), std::string::npos) << first->why;
-    suggester.cover(first->ijk);
+    suggester.cover(first->position);
     const std::optional<Suggestion> second = suggester.next();
     ASSERT_TRUE(second);
     EXPECT_NE(second->why.find("at least 0.00125 "), std::string::npos) << second->why;

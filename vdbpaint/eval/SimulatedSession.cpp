@@ -11,7 +11,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <memory>
 #include <optional>
 #include <random>
 #include <set>
@@ -140,17 +139,16 @@ GeodesicSuggestionParams suggestionParams(const SessionParams& params)
 
 /// Paints the spots a GeodesicSuggester proposes one after the other, each covered once painted
 /// or passed over (no ground truth near it), so the next moves away from it.
-std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const GeodesicPartition& partition,
-                               const openvdb::Int32Grid& gt, const SessionParams& params)
+std::vector<Stroke> guidedDabs(Scene& scene, MeanFieldSolver& solver, const openvdb::Int32Grid& gt, const SessionParams& params)
 {
     openvdb::Int32Grid::ConstAccessor truth = gt.getConstAccessor();
-    GeodesicSuggester suggester(scene, partition, suggestionParams(params));
+    GeodesicSuggester suggester(scene, solver.geodesicPartition(), suggestionParams(params));
     const std::vector<Coord> around = offsetsByDistance(std::max(2, static_cast<int>(std::floor(2.0 * params.radius / gt.voxelSize()[0]))));
     std::vector<Stroke> dabs;
     while (dabs.size() < size_t(params.perRound)) {
         const std::optional<Suggestion> s = suggester.next();
         if (!s) break;
-        suggester.cover(s->ijk);
+        suggester.cover(s->position);
         if (const int cls = nearestGroundTruth(truth, s->ijk, around); cls != 0) {
             dabs.push_back(dabAt(s->position, cls, params.radius));
             applyStroke(scene, solver, dabs.back());
@@ -187,8 +185,6 @@ std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& 
     checkParams(scene, groundTruth, params);
     auto start = std::chrono::steady_clock::now();
     MeanFieldSolver solver(scene, meanField);
-    std::unique_ptr<GeodesicPartition> partition;
-    if (params.user == SessionUser::Guided) partition = std::make_unique<GeodesicPartition>(scene, meanField.geodesic);
     const std::vector<GtVoxel> paintable = paintableGroundTruth(scene, groundTruth);
     std::mt19937_64 rng(params.seed);
     std::vector<Stroke> strokes;
@@ -200,7 +196,7 @@ std::vector<Stroke> runSimulatedSession(Scene& scene, const openvdb::Int32Grid& 
     while (row.round < params.rounds && row.scores.correct < row.scores.evaluated) {
         start = std::chrono::steady_clock::now();
         std::vector<Stroke> dabs;
-        if (params.user == SessionUser::Guided) dabs = guidedDabs(scene, solver, *partition, groundTruth, params);
+        if (params.user == SessionUser::Guided) dabs = guidedDabs(scene, solver, groundTruth, params);
         else {
             dabs = params.user == SessionUser::Random ? randomDabs(scene, paintable, rng, params) : correctiveDabs(scene, groundTruth, params);
             for (const Stroke& d : dabs) applyStroke(scene, solver, d);

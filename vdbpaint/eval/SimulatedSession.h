@@ -11,7 +11,7 @@
 /// - Guided: the spots a GeodesicSuggester (label/GeodesicSuggestions.h) proposes from the
 ///   scene's surface and user labels alone, painted one after the other (each covered, so the
 ///   next moves away from it) with the class of the nearest ground-truth voxel within two dab
-///   radii (a spot without one is passed over). The surface graph is meanField.geodesic's.
+///   radii (a spot without one is passed over), on the solver's surface graph (meanField.geodesic).
 /// - Random: @c perRound ground-truth voxels drawn uniformly (std::mt19937_64 from @c seed, by
 ///   rejection, the same on every platform), with replacement.
 /// Dabs go on surface voxels only (|sdf| <= one voxel, what a brush paints), so every corrective

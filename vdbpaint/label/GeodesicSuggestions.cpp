@@ -1,6 +1,7 @@
 #include "vdbpaint/label/GeodesicSuggestions.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/label/UserLabels.h"
 
 #include <fmt/format.h>
 #include <openvdb/tree/LeafManager.h>
@@ -9,21 +10,6 @@
 #include <cmath>
 
 namespace vdbpaint {
-
-namespace {
-
-std::vector<openvdb::Coord> ballOffsets(double radiusVoxels)
-{
-    const int reach = static_cast<int>(std::floor(radiusVoxels));
-    std::vector<openvdb::Coord> ball;
-    for (int x = -reach; x <= reach; ++x)
-        for (int y = -reach; y <= reach; ++y)
-            for (int z = -reach; z <= reach; ++z)
-                if (x * x + y * y + z * z <= radiusVoxels * radiusVoxels) ball.emplace_back(x, y, z);
-    return ball;
-}
-
-} // namespace
 
 void checkGeodesicSuggestionParams(const GeodesicSuggestionParams& p)
 {
@@ -40,7 +26,6 @@ GeodesicSuggester::GeodesicSuggester(const Scene& scene, const GeodesicPartition
 {
     checkGeodesicSuggestionParams(params);
     mDistances = partition.distances(scene);
-    mBall = ballOffsets(params.radius / scene.voxelSize());
 }
 
 std::vector<VoxelRegion> GeodesicSuggester::unknownRegions(float threshold) const
@@ -85,12 +70,12 @@ std::optional<Suggestion> GeodesicSuggester::next() const
     return s;
 }
 
-void GeodesicSuggester::cover(const openvdb::Coord& ijk)
+void GeodesicSuggester::cover(const openvdb::Vec3d& position)
 {
     openvdb::Int32Grid::ConstAccessor numbers = mPartition.numbers().getConstAccessor();
     std::vector<uint32_t> seeds;
-    for (const openvdb::Coord& o : mBall)
-        if (int32_t n = 0; numbers.probeValue(ijk + o, n)) seeds.push_back(uint32_t(n));
+    for (const openvdb::Coord& ijk : surfaceVoxelsUnder(mScene, mParams.radius, {Eigen::Vector3d(position.x(), position.y(), position.z())}))
+        if (int32_t n = 0; numbers.probeValue(ijk, n)) seeds.push_back(uint32_t(n));
     mPartition.addSeeds(mDistances, seeds);
 }
 
@@ -104,7 +89,7 @@ std::vector<Suggestion> suggestGeodesicSpots(const Scene& scene, const GeodesicP
     while (out.size() < count) {
         std::optional<Suggestion> s = suggester.next();
         if (!s) break;
-        suggester.cover(s->ijk);
+        suggester.cover(s->position);
         out.push_back(std::move(*s));
     }
     return out;

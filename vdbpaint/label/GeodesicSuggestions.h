@@ -7,7 +7,7 @@
 /// @code
 /// GeodesicPartition partition(scene, GeodesicParams{});
 /// GeodesicSuggester suggester(scene, partition, GeodesicSuggestionParams{});
-/// while (auto spot = suggester.next()) { paint(spot->position); suggester.cover(spot->ijk); }
+/// while (auto spot = suggester.next()) { paint(spot->position); suggester.cover(spot->position); }
 /// @endcode
 ///
 /// Over the surface voxels, those whose path cost to the nearest user label (or covered spot) is
@@ -54,9 +54,9 @@ public:
     GeodesicSuggester(const Scene& scene, const GeodesicPartition& partition, const GeodesicSuggestionParams& params);
     /// The best spot now; none when every surface voxel is within the threshold of something known.
     std::optional<Suggestion> next() const;
-    /// The surface voxels within the radius of @a ijk (index space) count as known from now on:
-    /// a dab there, or a spot the user passed over.
-    void cover(const openvdb::Coord& ijk);
+    /// The surface voxels a dab of the radius at @a position (world metres) paints
+    /// (surfaceVoxelsUnder) count as known from now on: a dab there, or a spot the user passed over.
+    void cover(const openvdb::Vec3d& position);
 
 private:
     /// The regions of the voxels at least @a threshold from everything known, heaviest first.
@@ -66,7 +66,6 @@ private:
     const GeodesicPartition& mPartition;
     GeodesicSuggestionParams mParams;
     std::vector<float> mDistances;
-    std::vector<openvdb::Coord> mBall;
 };
 
 /// Up to @a count spots, each covered before the next is chosen (what a user painting them one

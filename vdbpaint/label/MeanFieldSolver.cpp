@@ -246,6 +246,7 @@ void MeanFieldSolver::refresh()
         mScene.labelQ->setTransform(mScene.transform());
     }
     mGeodesicPartition.reset(); // its surface graph is the geometry's, made again when next needed
+    mGeodesicStale = true;      // and so is the prior made on it
     const std::vector<openvdb::CoordBBox> changed = followBand(mScene);
     mNormals = unitNormals(*mScene.sdf);
     rebuildLeaves();
@@ -377,11 +378,16 @@ double MeanFieldSolver::qBytesPerVoxel() const
 MeanFieldStepStats MeanFieldSolver::step() { return run(nullptr); }
 MeanFieldStepStats MeanFieldSolver::step(const openvdb::CoordBBox& region) { return run(&region); }
 
+const GeodesicPartition& MeanFieldSolver::geodesicPartition()
+{
+    if (!mGeodesicPartition) mGeodesicPartition = std::make_unique<GeodesicPartition>(mScene, mParams.geodesic);
+    return *mGeodesicPartition;
+}
+
 void MeanFieldSolver::refreshGeodesicPrior()
 {
     mGeodesicStale = false;
-    if (!mGeodesicPartition) mGeodesicPartition = std::make_unique<GeodesicPartition>(mScene, mParams.geodesic);
-    std::shared_ptr<const UnarySource> prior = geodesicUnary(mGeodesicPartition->labels(mScene), float(mParams.thetaGeodesic));
+    std::shared_ptr<const UnarySource> prior = geodesicUnary(geodesicPartition().labels(mScene), float(mParams.thetaGeodesic));
     // Below every other source: an enclose gesture or the forest overrides it.
     const auto it = std::find(mSources.begin(), mSources.end(), mGeodesicPrior);
     if (mGeodesicPrior && it != mSources.end()) *it = prior;

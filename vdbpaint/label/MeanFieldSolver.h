@@ -140,6 +140,9 @@ public:
     /// The user labels changed: the geodesic prior (thetaGeodesic > 0) is made again from them
     /// before the next step.
     void noteUserLabelsChanged() { mGeodesicStale = true; }
+    /// The surface graph of the geodesic prior (params.geodesic), made on first use and again after
+    /// refresh(); the guided user's suggestions share it. @throw InputError as checkGeodesicParams.
+    const GeodesicPartition& geodesicPartition();
 
     /// One iteration over the scheduled leaves.
     MeanFieldStepStats step();
@@ -198,7 +201,7 @@ private:
     std::vector<int32_t> mNeighbourLeaves; ///< per leaf, its (2 reach + 1)^3 neighbour positions: index in mLeaves, -1 none
     std::vector<const int64_t*> mNeighbourQ; ///< the same positions' Q buffers as steps read them
     std::unique_ptr<internal::SegmentSupports> mSegments;
-    std::unique_ptr<GeodesicPartition> mGeodesicPartition; ///< made at the first prior, dropped by refresh()
+    std::unique_ptr<GeodesicPartition> mGeodesicPartition; ///< made on first use, dropped by refresh()
     std::shared_ptr<const UnarySource> mGeodesicPrior; ///< first of mSources once made
     bool mGeodesicStale = true;
     void refreshGeodesicPrior();
