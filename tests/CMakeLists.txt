@@ -34,6 +34,10 @@ if(VDBPAINT_SANITIZE)
   set(VDBPAINT_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 elseif(VDBPAINT_TSAN)
   set(VDBPAINT_TEST_ENV "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp second_deadlock_stack=1")
+  # An instrumented libtbb.so.12 (python_free_scripts/tsan.sh builds one) replaces Debian's at run time.
+  if(VDBPAINT_TSAN_TBB_DIR)
+    list(APPEND VDBPAINT_TEST_ENV "LD_LIBRARY_PATH=${VDBPAINT_TSAN_TBB_DIR}")
+  endif()
 endif()
 gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "${VDBPAINT_TEST_ENV}")
 
