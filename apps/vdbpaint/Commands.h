@@ -32,8 +32,8 @@ void addBatchCommand(CLI::App& app);
 /// something else), --theta-*, --sigma-*, --theta-bg, --theta-seg, --seg-*, --confidence (defined
 /// in LabelCommand.cpp; predict and simulate-session share them).
 void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& method, const std::string& radiusOption = "--radius");
-/// The weight label and simulate-session give the geodesic prior unless told otherwise (the
-/// library's default, 0, keeps it off in the viewer, which would remake it after every stroke).
+/// The weight label, predict and simulate-session give the geodesic prior unless told otherwise
+/// (the library's default, 0, keeps it off in the viewer, which would remake it after every stroke).
 constexpr double kGeodesicPriorWeight = 2.0;
 /// --theta-geo (default kGeodesicPriorWeight) and --geo-length, --geo-tolerance, --geo-colour,
 /// --geo-convex (defined in LabelCommand.cpp).

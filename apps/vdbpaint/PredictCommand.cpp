@@ -8,6 +8,7 @@
 #include "vdbpaint/label/Labeling.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/ForestPrediction.h"
+#include "vdbpaint/learn/PredictionSmoothing.h"
 #include "vdbpaint/scene/LabelSource.h"
 
 #include <fmt/format.h>
@@ -47,6 +48,17 @@ void adoptModelClasses(Scene& scene, const StreamingForest& forest, const std::s
                      modelFile, fmt::join(conflicts, "; "));
 }
 
+/// The solver's settings: the prior goes into the forest's unaries instead (predictionUnaries); the
+/// radius is the scene's default unless --radius was given.
+MeanFieldParams solverParams(const Scene& scene, const PredictArgs& args)
+{
+    MeanFieldParams params = args.params;
+    params.method = args.method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
+    params.thetaGeodesic = 0.0;
+    if (!args.radiusGiven) params.radius = predictionDefaults(scene).radius;
+    return params;
+}
+
 } // namespace
 
 PredictReport predictScene(Scene& scene, const StreamingForest& forest, PredictArgs& args, const StepProgress& progress)
@@ -61,10 +73,10 @@ PredictReport predictScene(Scene& scene, const StreamingForest& forest, PredictA
     const openvdb::Int64Grid::Ptr predictions =
         predictBand(scene, features, forest, &report.forest, temperedPrior(forest.classPrior(), args.priorPower));
     scene.forestLabel = predictionLabels(*predictions, scene);
-    args.params.method = args.method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
-    MeanFieldSolver solver(scene, args.params);
+    MeanFieldSolver solver(scene, solverParams(scene, args));
     blendPredictions(scene, *predictions, args.gamma);
-    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(scene.classes.size()), args.unaryWeight));
+    const float weight = args.unaryWeightGiven ? args.unaryWeight : predictionDefaults(scene).unaryWeight;
+    solver.addUnarySource(predictionUnaries(scene, predictions, weight, args.params.thetaGeodesic, args.params.geodesic));
     if (args.iterations > 0) {
         ProgressBar bar("mean-field", progress);
         report.meanField = solveToConvergence(solver, args.iterations, [&](int i, const MeanFieldStepStats& step) {
@@ -94,7 +106,9 @@ void addPredictCommand(CLI::App& app)
     cmd->add_option("--gamma", args->gamma, "Eq. (14): weight of the previous Q against the forest's prediction, 0..1")
         ->check(between(0.0, 1.0))
         ->capture_default_str();
-    cmd->add_option("--unary-weight", args->unaryWeight, "Scale of the forest unaries -log P_F (eq. 9 has 1; below 1 lets mean-field outvote the forest's voxel-by-voxel errors)")
+    cmd->add_option("--unary-weight", args->unaryWeight,
+                    "Scale of the forest unaries -log P_F (eq. 9 has 1, the default on a painted scene; below 1 lets mean-field "
+                    "outvote the forest's voxel-by-voxel errors)")
         ->check(positive())
         ->capture_default_str();
     cmd->add_option("--prior-power", args->priorPower,
@@ -102,7 +116,11 @@ void addPredictCommand(CLI::App& app)
         ->check(between(0.0, 2.0))
         ->capture_default_str();
     addMeanFieldOptions(*cmd, args->params, args->method);
-    cmd->callback([args] {
+    addGeodesicOptions(*cmd, args->params);
+    cmd->get_option("--radius")->description("Neighbourhood radius, metres (a painted scene: 0.06, as label, unless given)");
+    cmd->callback([args, cmd] {
+        args->radiusGiven = cmd->count("--radius") > 0;
+        args->unaryWeightGiven = cmd->count("--unary-weight") > 0;
         checkOutputPath(args->output, {".vdb"}, {args->input, args->model, args->classes});
         Scene scene = Scene::load(args->input);
         const StreamingForest forest = loadForest(args->model);

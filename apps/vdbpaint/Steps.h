@@ -5,6 +5,7 @@
 /// outputs, calls its step, saves and prints; `batch` calls the steps one after the other.
 /// Every step throws InputError for bad input.
 
+#include "Commands.h"
 #include "Progress.h"
 #include "SequenceArgs.h"
 #include "TrackingArgs.h"
@@ -84,7 +85,11 @@ struct PredictArgs {
     int iterations = 200;
     float gamma = 0.5f, unaryWeight = kPredictionUnaryWeight;
     float priorPower = kPriorPower;
+    /// The radius and unary weight are predictionDefaults(scene)'s (learn/PredictionSmoothing.h)
+    /// unless the options were given (the *Given flags); the geodesic prior applies to a painted scene.
     MeanFieldParams params = predictionSmoothingParams();
+    bool radiusGiven = false, unaryWeightGiven = false;
+    PredictArgs() { params.thetaGeodesic = kGeodesicPriorWeight; }
 };
 
 struct PredictReport {

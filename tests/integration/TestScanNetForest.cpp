@@ -10,6 +10,7 @@
 #include "vdbpaint/io/PlyFile.h"
 #include "vdbpaint/label/Labeling.h"
 #include "vdbpaint/learn/ForestPrediction.h"
+#include "vdbpaint/learn/PredictionSmoothing.h"
 #include "vdbpaint/learn/Training.h"
 #include "vdbpaint/scene/ScanImport.h"
 
@@ -27,6 +28,9 @@ Scene importScanNet(const char* set, const char* name)
     return scene;
 }
 
+/// label's default weight of the geodesic prior (--theta-geo), which predict uses too.
+constexpr double kPriorWeight = 2.0;
+
 /// Paints @a scene with a dab per @a pointsPerDab ground-truth voxels and propagates (label).
 void paintAndPropagate(Scene& scene, int pointsPerDab)
 {
@@ -34,7 +38,9 @@ void paintAndPropagate(Scene& scene, int pointsPerDab)
     user.pointsPerDab = pointsPerDab;
     user.radius = 0.05;
     user.seed = 1;
-    MeanFieldSolver solver(scene, MeanFieldParams{});
+    MeanFieldParams params;
+    params.thetaGeodesic = kPriorWeight;
+    MeanFieldSolver solver(scene, params);
     for (const Stroke& s : simulateDabs(scene, user)) applyStroke(scene, solver, s);
     solveToConvergence(solver, 300);
     solver.writeLabels();
@@ -53,16 +59,20 @@ struct PredictionScores {
     LabelScores forest, final;
 };
 
-/// predict's path: forest_label, then eq. (14)'s blend and mean-field with the forest's unaries.
+/// predict's path: forest_label, then eq. (14)'s blend and mean-field with the forest's unaries
+/// (and, on the painted scan, the strokes' geodesic prior: learn/PredictionSmoothing.h).
 PredictionScores predictAndScore(Scene& scene, const StreamingForest& forest, const openvdb::Int32Grid& truth)
 {
     const VoxelOrientedPatch vop(scene, estimateSceneFrame(scene), vopParamsFromLayout(forest.featureLayout()));
     const auto predictions = predictBand(scene, vop, forest, nullptr, temperedPrior(forest.classPrior(), kPriorPower));
     PredictionScores scores;
     scores.forest = evaluateLabels(*predictionLabels(*predictions, scene), truth);
-    MeanFieldSolver solver(scene, predictionSmoothingParams());
+    const PredictionDefaults defaults = predictionDefaults(scene);
+    MeanFieldParams params = predictionSmoothingParams();
+    params.radius = defaults.radius;
+    MeanFieldSolver solver(scene, params);
     blendPredictions(scene, *predictions, 0.5f);
-    solver.addUnarySource(std::make_shared<ForestUnaries>(predictions, static_cast<int>(scene.classes.size()), kPredictionUnaryWeight));
+    solver.addUnarySource(predictionUnaries(scene, predictions, defaults.unaryWeight, kPriorWeight, GeodesicParams{}));
     solveToConvergence(solver, 200);
     solver.writeLabels();
     scores.final = evaluateLabels(*scene.label, truth);
@@ -93,11 +103,11 @@ TEST(ScanNetForest, SameRoomAndItsRescan)
     const PredictionScores rescan = predictCapture("scannet-rooms", "scene0003_01.labels.ply", forest);
     std::printf("scene0003_00: propagation %.3f, forest %.3f, final %.3f; scene0003_01: forest %.3f, final %.3f\n", propagation,
                 same.forest.overallAccuracy, same.final.overallAccuracy, rescan.forest.overallAccuracy, rescan.final.overallAccuracy);
-    // The issue: forest_label >= 0.85 on the painted scan, the final labels no worse than the
-    // propagation, and >= 0.70 on the rescan. Measured (seed 1) 0.923, 0.926 against 0.925, and
-    // 0.833 (docs/learning.md). Deterministic for the seed and thread count.
+    // The issue: forest_label >= 0.85 on the painted scan, the final labels above the
+    // propagation, and >= 0.70 on the rescan (docs/learning.md). Deterministic for the seed and
+    // thread count.
     EXPECT_GE(same.forest.overallAccuracy, 0.85);
-    EXPECT_GE(same.final.overallAccuracy, propagation - 0.005);
+    EXPECT_GT(same.final.overallAccuracy, propagation);
     EXPECT_GE(rescan.final.overallAccuracy, 0.70);
 }
 
