@@ -31,7 +31,9 @@ fetch_tbb_source() {
   apt-get "${apt[@]}" update -qq >/dev/null
   (cd "$dir" && apt-get "${apt[@]}" source -qq --download-only "onetbb=$version" >/dev/null 2>&1)
   rm -rf "$dir/src"
-  dpkg-source -x "$dir"/onetbb_*.dsc "$dir/src" >/dev/null
+  # apt-get checked the files against the Sources index Debian's archive key signs; the uploader's
+  # own signature on the .dsc needs debian-keyring, which is not needed for that.
+  dpkg-source --no-check -x "$dir"/onetbb_*.dsc "$dir/src" >/dev/null
 }
 
 # build_tbb_tsan: libtbb with TBB_SANITIZE=thread in TBB_TSAN/lib (made once).
