@@ -12,7 +12,6 @@ endif()
 
 option(VDBPAINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VDBPAINT_TSAN "Build with ThreadSanitizer" OFF)
-set(VDBPAINT_TSAN_TBB_DIR "" CACHE PATH "With VDBPAINT_TSAN: a folder holding a TSan-instrumented libtbb.so.12 for the tests")
 option(VDBPAINT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VDBPAINT_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(VDBPAINT_FUZZ "Build the libFuzzer targets in fuzz/ (clang; ASan + UBSan)" OFF)

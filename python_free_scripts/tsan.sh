@@ -52,10 +52,14 @@ build_tbb_tsan() {
 install_missing_packages
 mkdir -p "$BUILD_DIR"
 build_tbb_tsan
-build_release -DVDBPAINT_TSAN=ON -DVDBPAINT_BUILD_BENCH=OFF -DVDBPAINT_TSAN_TBB_DIR="$TBB_TSAN/lib"
+build_release -DVDBPAINT_TSAN=ON -DVDBPAINT_BUILD_BENCH=OFF
 cd "$BUILD_DIR"
 set +e
-ctest --output-on-failure -j "$JOBS" -R "${VDBPAINT_TEST_REGEX:-$THREADED}" >ctest.log 2>&1
+# The tests and the commands they start load the instrumented libtbb.so.12 (same soname as
+# Debian's); Mesa's llvmpipe renders on the calling thread, as its own threads synchronise in
+# uninstrumented code.
+LD_LIBRARY_PATH="$TBB_TSAN/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" LP_NUM_THREADS=0 \
+  ctest --output-on-failure -j "$JOBS" -R "${VDBPAINT_TEST_REGEX:-$THREADED}" >ctest.log 2>&1
 rc=$?
 set -e
 grep -E "\*\*\*Failed|\(Failed\)|\*\*\*Timeout|\*\*\*Exception" ctest.log | head -40 || true

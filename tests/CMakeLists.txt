@@ -33,13 +33,9 @@ set(VDBPAINT_TEST_ENV "")
 if(VDBPAINT_SANITIZE)
   set(VDBPAINT_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 elseif(VDBPAINT_TSAN)
-  # Mesa's llvmpipe renders the viewer tests on the calling thread: its own rasteriser threads
-  # synchronise in uninstrumented code, which TSan reports.
-  set(VDBPAINT_TEST_ENV "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp second_deadlock_stack=1" "LP_NUM_THREADS=0")
-  # An instrumented libtbb.so.12 (python_free_scripts/tsan.sh builds one) replaces Debian's at run time.
-  if(VDBPAINT_TSAN_TBB_DIR)
-    list(APPEND VDBPAINT_TEST_ENV "LD_LIBRARY_PATH=${VDBPAINT_TSAN_TBB_DIR}")
-  endif()
+  # python_free_scripts/tsan.sh also sets LD_LIBRARY_PATH (its instrumented libtbb) and
+  # LP_NUM_THREADS=0 (llvmpipe renders on the calling thread) for the run.
+  set(VDBPAINT_TEST_ENV "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp second_deadlock_stack=1")
 endif()
 gtest_discover_tests(vdbpaint_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "${VDBPAINT_TEST_ENV}")
 
