@@ -50,12 +50,12 @@ void adoptModelClasses(Scene& scene, const StreamingForest& forest, const std::s
 
 /// The solver's settings: the prior goes into the forest's unaries instead (predictionUnaries); the
 /// radius is the scene's default unless --radius was given.
-MeanFieldParams solverParams(const Scene& scene, const PredictArgs& args)
+MeanFieldParams solverParams(const PredictArgs& args, const PredictionDefaults& defaults)
 {
     MeanFieldParams params = args.params;
     params.method = args.method == "reference" ? MeanFieldMethod::Reference : MeanFieldMethod::Fast;
     params.thetaGeodesic = 0.0;
-    if (!args.radiusGiven) params.radius = predictionDefaults(scene).radius;
+    if (!args.radiusGiven) params.radius = defaults.radius;
     return params;
 }
 
@@ -73,9 +73,10 @@ PredictReport predictScene(Scene& scene, const StreamingForest& forest, PredictA
     const openvdb::Int64Grid::Ptr predictions =
         predictBand(scene, features, forest, &report.forest, temperedPrior(forest.classPrior(), args.priorPower));
     scene.forestLabel = predictionLabels(*predictions, scene);
-    MeanFieldSolver solver(scene, solverParams(scene, args));
+    const PredictionDefaults defaults = predictionDefaults(scene);
+    MeanFieldSolver solver(scene, solverParams(args, defaults));
     blendPredictions(scene, *predictions, args.gamma);
-    const float weight = args.unaryWeightGiven ? args.unaryWeight : predictionDefaults(scene).unaryWeight;
+    const float weight = args.unaryWeightGiven ? args.unaryWeight : defaults.unaryWeight;
     solver.addUnarySource(predictionUnaries(scene, predictions, weight, args.params.thetaGeodesic, args.params.geodesic));
     if (args.iterations > 0) {
         ProgressBar bar("mean-field", progress);

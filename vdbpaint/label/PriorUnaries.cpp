@@ -10,8 +10,8 @@ namespace vdbpaint {
 
 namespace internal {
 
-/// Adds @a cost to every class of @a u but @a prior; lists @a prior (at the unlisted cost) first
-/// where @a u does not.
+/// Adds @a cost to every class of @a u but @a prior; where @a u does not list @a prior, lists it
+/// at the unlisted cost, in a free slot or else in place of the costliest listed class.
 void addPriorCost(UnaryCosts& u, uint8_t prior, float cost)
 {
     int own = -1;
