@@ -69,6 +69,9 @@ find_package(fmt CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
+# Linked directly: vdbpaint replaces OpenVDB 10's Blosc and zip chunk readers (scene/internal/VdbLayout.h).
+find_package(Blosc REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_subdirectory(vdbpaint)
 add_subdirectory(apps)

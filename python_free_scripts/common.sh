@@ -12,7 +12,7 @@ JOBS="${VDBPAINT_JOBS:-$(nproc)}"
 # slurm-wlm and munge run batch --slurm on a one-node cluster), benchmarks and plots.
 CLI_PACKAGES=(
   build-essential cmake pkg-config
-  libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev
+  libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev zlib1g-dev
   libeigen3-dev libopencv-dev libopencv-contrib-dev libopenexr-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
 )

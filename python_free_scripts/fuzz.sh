@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets of fuzz/ (clang, ASan + UBSan) in build-fuzz/ and runs each (but those
-# with an open upstream finding, unless named) on its
-# corpus for SECONDS (default 60), one after the other; prints per target the inputs it ran and
+# Builds the libFuzzer targets of fuzz/ (clang, ASan + UBSan) in build-fuzz/ and runs each (or those
+# named) on its corpus for SECONDS (default 60), one after the other; prints per target the inputs it ran and
 # any finding (crash, sanitizer report, leak, timeout, out-of-memory), exits 1 after a finding.
 #   fuzz.sh [SECONDS] [TARGET...]      e.g. fuzz.sh 20 FuzzPlyFile FuzzSceneLoad
 # VDBPAINT_FUZZ_RUNS=N runs N inputs per target instead of SECONDS; VDBPAINT_FUZZ_SEED (default 1)
@@ -21,18 +20,9 @@ configure -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TY
   -DVDBPAINT_FUZZ=ON -DVDBPAINT_BUILD_TESTS=OFF -DVDBPAINT_BUILD_BENCH=OFF -DVDBPAINT_BUILD_VIEWER=OFF
 cmake --build "$BUILD_DIR" -j "$JOBS" --target vdbpaint_fuzz >>"$BUILD_DIR.log" 2>&1 || build_failed
 
-# Targets with an open finding in a library we cannot patch run only when named (docs/building.md#fuzzing).
-OPEN_UPSTREAM=(FuzzSceneLoad)
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-  for source in "$ROOT"/fuzz/Fuzz*.cpp; do
-    t="$(basename "$source" .cpp)"
-    if [[ " ${OPEN_UPSTREAM[*]} " == *" $t "* ]]; then
-      echo "$t: skipped (open finding in OpenVDB 10's reader: docs/building.md#fuzzing); name it to run it"
-    else
-      TARGETS+=("$t")
-    fi
-  done
+  for source in "$ROOT"/fuzz/Fuzz*.cpp; do TARGETS+=("$(basename "$source" .cpp)"); done
 fi
 
 # seed_corpora: the working corpora, from every seed source (existing entries are kept).

@@ -2,11 +2,16 @@
 
 #include "vdbpaint/core/Error.h"
 
+#include <blosc.h>
 #include <fmt/format.h>
+#include <openvdb/Exceptions.h>
+#include <openvdb/io/Compression.h>
+#include <zlib.h>
 
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace vdbpaint::internal {
 
@@ -112,3 +117,71 @@ void checkVdbLengths(const std::filesystem::path& file)
 }
 
 } // namespace vdbpaint::internal
+
+namespace openvdb {
+OPENVDB_USE_VERSION_NAMESPACE
+namespace OPENVDB_VERSION_NAME {
+namespace io {
+
+namespace {
+
+/// The part of reading a chunk that Blosc and zip share. A chunk is its size as a signed 64-bit
+/// integer, negative for data stored uncompressed, then that many bytes; @a data (nullptr: skip the
+/// chunk) holds @a numBytes. Reads or skips an uncompressed chunk, skips a compressed one when
+/// @a data is null, and returns the compressed bytes otherwise (none when it has read the chunk).
+std::vector<char> compressedChunk(std::istream& is, char* data, size_t numBytes, size_t maxCompressedBytes, const char* codec)
+{
+    Int64 stored = 0;
+    is.read(reinterpret_cast<char*>(&stored), sizeof(stored));
+    if (!is.good()) OPENVDB_THROW(RuntimeError, "stream failure reading the size of a " << codec << " chunk");
+    if (stored <= 0) {
+        const uint64_t size = uint64_t(0) - uint64_t(stored);
+        if (size != numBytes)
+            OPENVDB_THROW(RuntimeError, "an uncompressed " << codec << " chunk of " << size << " bytes where " << numBytes << " were expected");
+        if (data) is.read(data, std::streamsize(numBytes));
+        else is.seekg(std::streamoff(numBytes), std::ios_base::cur);
+        return {};
+    }
+    if (!data) {
+        is.seekg(std::streamoff(stored), std::ios_base::cur);
+        return {};
+    }
+    if (uint64_t(stored) > maxCompressedBytes)
+        OPENVDB_THROW(RuntimeError, "a " << codec << " chunk of " << stored << " bytes for " << numBytes << " bytes of data");
+    std::vector<char> compressed(static_cast<size_t>(stored));
+    is.read(compressed.data(), std::streamsize(stored));
+    return compressed;
+}
+
+} // namespace
+
+/// Replaces OpenVDB 10's reader of one Blosc chunk (see VdbLayout.h).
+void bloscFromStream(std::istream& is, char* data, size_t numBytes)
+{
+    // The writer compresses into a buffer of the data's size plus Blosc's header.
+    const std::vector<char> compressed = compressedChunk(is, data, numBytes, numBytes + BLOSC_MAX_OVERHEAD, "blosc");
+    if (compressed.empty()) return;
+    size_t decompressedSize = 0;
+    if (blosc_cbuffer_validate(compressed.data(), compressed.size(), &decompressedSize) != 0 || decompressedSize != numBytes)
+        OPENVDB_THROW(RuntimeError, "a damaged blosc chunk, or one of another size than the " << numBytes << " bytes expected");
+    const int decompressed = blosc_decompress_ctx(compressed.data(), data, numBytes, /*numinternalthreads=*/1);
+    if (decompressed < 0 || size_t(decompressed) != numBytes)
+        OPENVDB_THROW(RuntimeError, "a blosc chunk that decompresses to " << decompressed << " bytes where " << numBytes << " were expected");
+}
+
+/// Replaces OpenVDB 10's reader of one zip chunk, which has the same fault (see VdbLayout.h).
+void unzipFromStream(std::istream& is, char* data, size_t numBytes)
+{
+    // The writer stores a chunk compressed only when that is smaller than the data.
+    const std::vector<char> compressed = compressedChunk(is, data, numBytes, numBytes, "zip");
+    if (compressed.empty()) return;
+    uLongf decompressed = uLongf(numBytes);
+    const int status = uncompress(reinterpret_cast<Bytef*>(data), &decompressed,
+                                  reinterpret_cast<const Bytef*>(compressed.data()), uLong(compressed.size()));
+    if (status != Z_OK || decompressed != numBytes)
+        OPENVDB_THROW(RuntimeError, "a damaged zip chunk, or one of another size than the " << numBytes << " bytes expected");
+}
+
+} // namespace io
+} // namespace OPENVDB_VERSION_NAME
+} // namespace openvdb
