@@ -3,8 +3,8 @@
 # named) on its corpus for SECONDS (default 60), one after the other; prints per target the inputs it ran and
 # any finding (crash, sanitizer report, leak, timeout, out-of-memory), exits 1 after a finding.
 #   fuzz.sh [SECONDS] [TARGET...]      e.g. fuzz.sh 20 FuzzPlyFile FuzzSceneLoad
-# VDBPAINT_FUZZ_RUNS=N runs N inputs per target instead of SECONDS; VDBPAINT_FUZZ_SEED (default 1)
-# seeds libFuzzer's mutations; VDBPAINT_FUZZ_BUILD_DIR
+# VDBPAINT_FUZZ_RUNS=N runs N inputs per target instead of SECONDS (FuzzSceneLoad N/4 unless
+# named); VDBPAINT_FUZZ_SEED (default 1) seeds libFuzzer's mutations; VDBPAINT_FUZZ_BUILD_DIR
 # (default build-fuzz/). The working corpora grow in BUILD_DIR/corpus/<target>/, seeded from
 # fuzz/corpus/, samples/, the library's writers (vdbpaint-fuzz-seeds) and small cuts of
 # ../shared/data when it is there; findings go to BUILD_DIR/findings/.
@@ -21,7 +21,9 @@ configure -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TY
 cmake --build "$BUILD_DIR" -j "$JOBS" --target vdbpaint_fuzz >>"$BUILD_DIR.log" 2>&1 || build_failed
 
 TARGETS=("$@")
+ALL_TARGETS=0
 if [ ${#TARGETS[@]} -eq 0 ]; then
+  ALL_TARGETS=1
   for source in "$ROOT"/fuzz/Fuzz*.cpp; do TARGETS+=("$(basename "$source" .cpp)"); done
 fi
 
@@ -58,8 +60,15 @@ executed() { sed -n 's/^stat::number_of_executed_units: *//p' "$1" | tail -n 1; 
 
 seed_corpora
 mkdir -p "$BUILD_DIR/findings" "$BUILD_DIR/logs"
-limit=(-max_total_time="$SECONDS_PER_TARGET")
-[ -n "${VDBPAINT_FUZZ_RUNS:-}" ] && limit=(-runs="$VDBPAINT_FUZZ_RUNS")
+# limit TARGET: how long it runs. With VDBPAINT_FUZZ_RUNS and no targets named (CI's run),
+# FuzzSceneLoad runs a quarter of the count: each of its inputs is a VDB file of about 100 KB that
+# OpenVDB reads in full (tens of inputs a second, against thousands for the text parsers;
+# docs/performance.md#fuzzing). Named, it runs the full count.
+limit() {
+  if [ -z "${VDBPAINT_FUZZ_RUNS:-}" ]; then echo "-max_total_time=$SECONDS_PER_TARGET"
+  elif [ "$1" = FuzzSceneLoad ] && [ "$ALL_TARGETS" = 1 ]; then echo "-runs=$((VDBPAINT_FUZZ_RUNS / 4))"
+  else echo "-runs=$VDBPAINT_FUZZ_RUNS"; fi
+}
 # The targets write each input to a file for the parsers that take a path: in memory (tmpfs) they
 # run about three times as many inputs.
 [ -w /dev/shm ] && export TMPDIR=/dev/shm
@@ -73,7 +82,7 @@ for t in "${TARGETS[@]}"; do
   log="$BUILD_DIR/logs/$t.log"
   start=$(date +%s)
   set +e
-  ASAN_OPTIONS="detect_leaks=$(leak_check "$t")" nice -n "${VDBPAINT_FUZZ_NICE:-10}" "$BUILD_DIR/fuzz/$t" "${limit[@]}" \
+  ASAN_OPTIONS="detect_leaks=$(leak_check "$t")" nice -n "${VDBPAINT_FUZZ_NICE:-10}" "$BUILD_DIR/fuzz/$t" "$(limit "$t")" \
     -seed="${VDBPAINT_FUZZ_SEED:-1}" -detect_leaks="$(leak_check "$t")" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
     -artifact_prefix="$BUILD_DIR/findings/$t-" "$BUILD_DIR/corpus/$t" </dev/null >"$log" 2>&1
   rc=$?
