@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
@@ -81,11 +82,18 @@ TEST(VdbLayout, OurFilesAndOpenVdbFilesPass)
 {
     TempDir tmp;
     smallScene().save(tmp.path / "ours.vdb");
-    EXPECT_NO_THROW(internal::checkVdbLengths(tmp.path / "ours.vdb"));
+    std::ifstream ours(tmp.path / "ours.vdb", std::ios::binary);
+    openvdb::MetaMap::Ptr meta;
+    EXPECT_EQ(internal::readCheckedVdb(ours, tmp.path / "ours.vdb", &meta)->size(), 3u);
+    ASSERT_TRUE(meta);
+    EXPECT_TRUE(meta->metaValue<std::string>("vdbpaint_checksum").size() > 0);
     openvdb::io::File file((tmp.path / "theirs.vdb").string());
     file.write({smallScene().sdf, smallScene().weight});
     file.close();
-    EXPECT_NO_THROW(internal::checkVdbLengths(tmp.path / "theirs.vdb"));
+    std::ifstream theirs(tmp.path / "theirs.vdb", std::ios::binary);
+    const openvdb::GridPtrVecPtr grids = internal::readCheckedVdb(theirs, tmp.path / "theirs.vdb", nullptr);
+    ASSERT_EQ(grids->size(), 2u);
+    EXPECT_EQ(openvdb::gridPtrCast<openvdb::FloatGrid>((*grids)[0])->tree().activeVoxelCount(), 3u);
 }
 
 TEST(VdbLayout, AHugeLengthInFileOrGridMetadataIsRefusedNamingTheFile)
@@ -100,6 +108,20 @@ TEST(VdbLayout, AHugeLengthInFileOrGridMetadataIsRefusedNamingTheFile)
         EXPECT_EQ(msg.rfind((tmp.path / "bad.vdb").string() + ": damaged VDB file (", 0), 0u) << msg;
         EXPECT_NE(msg.find("runs past the end of the file"), std::string::npos) << msg;
     }
+}
+
+// Found by FuzzSceneLoad: the grids were checked at the offsets their descriptors state, which
+// OpenVDB's stream reading does not use; with the header's grid-offset flag cleared they were not
+// checked at all, and a grid's metadata asked for a 900 MB string.
+TEST(VdbLayout, GridsAreCheckedWhereTheStreamStandsWhateverTheOffsetsSay)
+{
+    TempDir tmp;
+    smallScene().save(tmp.path / "s.vdb");
+    std::string bytes = withHugeLength(readText(tmp.path / "s.vdb"), "class");
+    bytes[20] = '\0'; // magic (8), format version (4), library version (8), then the flag
+    const std::string msg = loadError(tmp.path / "bad.vdb", bytes);
+    EXPECT_EQ(msg.rfind((tmp.path / "bad.vdb").string() + ": damaged VDB file (", 0), 0u) << msg;
+    EXPECT_NE(msg.find("runs past the end of the file"), std::string::npos) << msg;
 }
 
 // Found by FuzzSceneLoad: a damaged format version (212) changes the header's layout, and the

@@ -10,7 +10,6 @@
 #include <openvdb/tools/ValueTransformer.h>
 
 #include <openvdb/io/Archive.h>
-#include <openvdb/io/Stream.h>
 
 #include <array>
 #include <cmath>
@@ -130,16 +129,14 @@ openvdb::GridPtrVecPtr readVdb(const std::filesystem::path& file, openvdb::MetaM
         if (!in || !(magic[0] == ' ' && magic[1] == 'B' && magic[2] == 'D' && magic[3] == 'V'))
             throw InputError(fmt::format("{}: not an OpenVDB file", file.string()));
     }
-    internal::checkVdbLengths(file);
     try {
         // A stream that throws at end of file: OpenVDB does not check its reads, so a truncated
         // file would otherwise hand it garbage lengths (a multi-gigabyte string, seen in tests).
         std::ifstream in(file, std::ios::binary);
         in.exceptions(std::ios::failbit | std::ios::badbit | std::ios::eofbit);
-        openvdb::io::Stream stream(in, /*delayLoad=*/false);
-        openvdb::GridPtrVecPtr grids = stream.getGrids();
-        if (meta) *meta = stream.getMetadata();
-        return grids;
+        return internal::readCheckedVdb(in, file, meta);
+    } catch (const InputError&) {
+        throw;
     } catch (const std::exception& e) {
         std::string why = e.what();
         if (why.size() > 200) why = why.substr(0, 200) + "...";

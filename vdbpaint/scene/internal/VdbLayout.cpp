@@ -5,11 +5,14 @@
 #include <blosc.h>
 #include <fmt/format.h>
 #include <openvdb/Exceptions.h>
+#include <openvdb/io/Archive.h>
 #include <openvdb/io/Compression.h>
+#include <openvdb/io/GridDescriptor.h>
 #include <zlib.h>
 
 #include <cstdint>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -50,6 +53,12 @@ public:
         mIn.seekg(std::streamoff(pos));
         mPos = pos;
     }
+    /// Continues at byte @a pos (where the reader of the file stands).
+    LengthReader& at(uint64_t pos)
+    {
+        seek(pos);
+        return *this;
+    }
     /// A length-prefixed string (names, type names).
     void skipString(const char* what) { skip(get<uint32_t>(), what); }
     /// A MetaMap: a count, then per entry a name, a type name and a sized value.
@@ -79,41 +88,80 @@ private:
     uint64_t mSize = 0, mPos = 0;
 };
 
-/// Each grid: its descriptor (names, then the offsets of the grid and of the next descriptor),
-/// and at the grid's offset its compression flags, metadata and transform type.
-void checkGrids(LengthReader& r)
+/// The header and the file metadata; returns the format version.
+uint32_t checkHeader(LengthReader& r)
 {
-    const int32_t grids = r.get<int32_t>();
-    if (grids < 0) r.fail("grid count");
-    for (int32_t g = 0; g < grids; ++g) {
-        r.skipString("grid name");
-        r.skipString("grid type");
-        r.skipString("instance parent name");
-        const int64_t gridPos = r.get<int64_t>();
-        r.get<int64_t>(); // the buffers' offset
-        const int64_t endPos = r.get<int64_t>();
-        if (gridPos < int64_t(r.pos()) || endPos < gridPos) r.fail("grid offset");
-        r.seek(uint64_t(gridPos));
-        r.get<uint32_t>(); // compression flags
-        r.skipMetaMap();
-        r.skipString("transform type");
-        r.seek(uint64_t(endPos));
-    }
-}
-
-} // namespace
-
-void checkVdbLengths(const std::filesystem::path& file)
-{
-    LengthReader r(file);
     r.get<uint64_t>(); // magic number, checked by the caller
     const uint32_t version = r.get<uint32_t>();
     if (version >= kLibraryVersion) r.skip(8, "library version");
-    const bool hasGridOffsets = version >= kGridOffsets && r.get<char>() != 0;
+    if (version >= kGridOffsets) r.skip(1, "grid offset flag");
     if (version >= kSelectiveCompression && version < kPerGridCompression) r.skip(1, "compression flag");
     r.skip(version >= kTextUuid ? 36 : 16, "UUID");
     r.skipMetaMap();
-    if (hasGridOffsets && version >= kPerGridCompression) checkGrids(r);
+    return version;
+}
+
+/// A grid's descriptor: its names, then the offsets of the grid, its buffers and its end.
+void checkDescriptor(LengthReader& r)
+{
+    r.skipString("grid name");
+    r.skipString("grid type");
+    r.skipString("instance parent name");
+    r.skip(3 * sizeof(int64_t), "grid offsets");
+}
+
+/// What precedes a grid's tree: its compression flags, metadata and transform type.
+void checkGridHeader(LengthReader& r)
+{
+    r.get<uint32_t>(); // compression flags
+    r.skipMetaMap();
+    r.skipString("transform type");
+}
+
+/// io::Stream's reading, grid after grid in file order, with each part's length fields checked
+/// where the stream stands before OpenVDB reads the part.
+class CheckedStreamArchive : public openvdb::io::Archive {
+public:
+    openvdb::GridPtrVecPtr read(std::istream& in, const std::filesystem::path& file, openvdb::MetaMap::Ptr* meta)
+    {
+        LengthReader r(file);
+        const uint32_t version = checkHeader(r);
+        readHeader(in);
+        // The stream only points at it: it lives until the grids are read.
+        auto streamMetadata = std::make_shared<openvdb::io::StreamMetadata>();
+        openvdb::io::setStreamMetadataPtr(in, streamMetadata, /*transfer=*/false);
+        openvdb::io::setVersion(in, libraryVersion(), fileVersion());
+        openvdb::io::setDataCompression(in, compression());
+        auto fileMeta = std::make_shared<openvdb::MetaMap>();
+        fileMeta->readMeta(in);
+        const int32_t count = readGridCount(in);
+        auto grids = std::make_shared<openvdb::GridPtrVec>();
+        std::vector<openvdb::io::GridDescriptor> descriptors;
+        NamedGridMap byName;
+        for (int32_t i = 0; i < count; ++i) {
+            // Older formats lay a grid out differently: only their header was checked.
+            if (version >= kPerGridCompression) checkDescriptor(r.at(uint64_t(in.tellg())));
+            openvdb::io::GridDescriptor descriptor;
+            openvdb::GridBase::Ptr grid = descriptor.read(in);
+            if (!grid) throw InputError(fmt::format("{}: grid {} has an unknown type", file.string(), i));
+            if (version >= kPerGridCompression) checkGridHeader(r.at(uint64_t(in.tellg())));
+            grid->setSaveFloatAsHalf(descriptor.saveFloatAsHalf());
+            Archive::readGrid(grid, descriptor, in);
+            grids->push_back(grid);
+            byName[descriptor.uniqueName()] = grid;
+            descriptors.push_back(descriptor);
+        }
+        for (const auto& descriptor : descriptors) connectInstance(descriptor, byName);
+        if (meta) *meta = fileMeta;
+        return grids;
+    }
+};
+
+} // namespace
+
+openvdb::GridPtrVecPtr readCheckedVdb(std::istream& in, const std::filesystem::path& file, openvdb::MetaMap::Ptr* meta)
+{
+    return CheckedStreamArchive().read(in, file, meta);
 }
 
 } // namespace vdbpaint::internal
