@@ -55,20 +55,25 @@ seed_corpora() {
   fi
 }
 
-# executed LOG: the inputs libFuzzer reports having run.
-executed() { sed -n 's/^stat::number_of_executed_units: *//p' "$1" | tail -n 1; }
+# executed LOG: the inputs libFuzzer reports having run, summed over the processes of LOG.
+executed() { sed -n 's/^stat::number_of_executed_units: *//p' "$1" | awk '{ n += $1 } END { print n + 0 }'; }
 
 seed_corpora
 mkdir -p "$BUILD_DIR/findings" "$BUILD_DIR/logs"
-# limit TARGET: how long it runs. With VDBPAINT_FUZZ_RUNS and no targets named (CI's run),
-# FuzzSceneLoad runs a quarter of the count: each of its inputs is a VDB file of about 100 KB that
-# OpenVDB reads in full (tens of inputs a second, against thousands for the text parsers;
-# docs/performance.md#fuzzing). Named, it runs the full count.
-limit() {
-  if [ -z "${VDBPAINT_FUZZ_RUNS:-}" ]; then echo "-max_total_time=$SECONDS_PER_TARGET"
-  elif [ "$1" = FuzzSceneLoad ] && [ "$ALL_TARGETS" = 1 ]; then echo "-runs=$((VDBPAINT_FUZZ_RUNS / 4))"
-  else echo "-runs=$VDBPAINT_FUZZ_RUNS"; fi
+# total_runs TARGET: the inputs it runs, none (a time limit) without VDBPAINT_FUZZ_RUNS. With no
+# targets named (CI's run), FuzzSceneLoad runs a quarter of the count: each of its inputs is a VDB
+# file of about 100 KB that OpenVDB reads in full (tens of inputs a second, against thousands for
+# the text parsers; docs/performance.md#fuzzing). Named, it runs the full count.
+total_runs() {
+  if [ -z "${VDBPAINT_FUZZ_RUNS:-}" ]; then echo ""
+  elif [ "$1" = FuzzSceneLoad ] && [ "$ALL_TARGETS" = 1 ]; then echo $((VDBPAINT_FUZZ_RUNS / 4))
+  else echo "$VDBPAINT_FUZZ_RUNS"; fi
 }
+# chunk_runs TARGET: the most inputs one process runs (0: no limit). OpenVDB 10 leaks the partly
+# read tree of a damaged VDB file, about 250 KB an input, which passed the 2 GB limit after 6 000
+# to 11 000 inputs; so FuzzSceneLoad runs in processes of 2 500, each going on from the corpus the
+# last one left, with the next seed (its count includes each process's run of that corpus).
+chunk_runs() { if [ "$1" = FuzzSceneLoad ]; then echo 2500; else echo 0; fi; }
 # The targets write each input to a file for the parsers that take a path: in memory (tmpfs) they
 # run about three times as many inputs.
 [ -w /dev/shm ] && export TMPDIR=/dev/shm
@@ -77,14 +82,36 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$ROOT/fuzz
 # leak_check TARGET: 0 for FuzzSceneLoad: OpenVDB 10 leaks the partly read tree of a damaged VDB
 # file (tests/lsan.supp names it, but its frames, without frame pointers, cannot be matched here).
 leak_check() { if [ "$1" = FuzzSceneLoad ]; then echo 0; else echo 1; fi; }
+# fuzz_target TARGET LOG: runs TARGET to its limit, one process after another of at most
+# chunk_runs inputs; returns the exit status of the first process that found something.
+fuzz_target() {
+  local t=$1 log=$2 wanted chunk begin ran=0 process=0 n
+  wanted=$(total_runs "$t") chunk=$(chunk_runs "$t") begin=$(date +%s)
+  : >"$log"
+  while :; do
+    local args=()
+    if [ -n "$wanted" ]; then
+      n=$((wanted - ran)); [ "$chunk" -gt 0 ] && [ $n -gt "$chunk" ] && n=$chunk
+      [ $n -gt 0 ] || break
+      args=(-runs=$n)
+    else
+      n=$((SECONDS_PER_TARGET - ($(date +%s) - begin)))
+      [ $n -gt 0 ] || break
+      args=(-max_total_time=$n); [ "$chunk" -gt 0 ] && args+=(-runs="$chunk")
+    fi
+    ASAN_OPTIONS="detect_leaks=$(leak_check "$t")" nice -n "${VDBPAINT_FUZZ_NICE:-10}" "$BUILD_DIR/fuzz/$t" "${args[@]}" \
+      -seed=$((${VDBPAINT_FUZZ_SEED:-1} + process)) -detect_leaks="$(leak_check "$t")" -rss_limit_mb=2048 -timeout=10 \
+      -print_final_stats=1 -artifact_prefix="$BUILD_DIR/findings/$t-" "$BUILD_DIR/corpus/$t" </dev/null >>"$log" 2>&1 || return $?
+    ran=$(executed "$log") process=$((process + 1))
+    [ "$chunk" -gt 0 ] || break
+  done
+}
 findings=0
 for t in "${TARGETS[@]}"; do
   log="$BUILD_DIR/logs/$t.log"
   start=$(date +%s)
   set +e
-  ASAN_OPTIONS="detect_leaks=$(leak_check "$t")" nice -n "${VDBPAINT_FUZZ_NICE:-10}" "$BUILD_DIR/fuzz/$t" "$(limit "$t")" \
-    -seed="${VDBPAINT_FUZZ_SEED:-1}" -detect_leaks="$(leak_check "$t")" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
-    -artifact_prefix="$BUILD_DIR/findings/$t-" "$BUILD_DIR/corpus/$t" </dev/null >"$log" 2>&1
+  fuzz_target "$t" "$log"
   rc=$?
   set -e
   runs=$(executed "$log")
