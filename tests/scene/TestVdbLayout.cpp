@@ -87,13 +87,22 @@ TEST(VdbLayout, OurFilesAndOpenVdbFilesPass)
     EXPECT_EQ(internal::readCheckedVdb(ours, tmp.path / "ours.vdb", &meta)->size(), 3u);
     ASSERT_TRUE(meta);
     EXPECT_TRUE(meta->metaValue<std::string>("vdbpaint_checksum").size() > 0);
+    // OpenVDB's own writer, with a grid saved as half floats and an instance of it.
+    const Scene scene = smallScene();
+    openvdb::FloatGrid::Ptr half = scene.sdf->deepCopy();
+    half->setSaveFloatAsHalf(true);
+    openvdb::FloatGrid::Ptr instance = half->copy();
+    instance->setName("instance");
     openvdb::io::File file((tmp.path / "theirs.vdb").string());
-    file.write({smallScene().sdf, smallScene().weight});
+    file.write({half, scene.weight, instance});
     file.close();
     std::ifstream theirs(tmp.path / "theirs.vdb", std::ios::binary);
     const openvdb::GridPtrVecPtr grids = internal::readCheckedVdb(theirs, tmp.path / "theirs.vdb", nullptr);
-    ASSERT_EQ(grids->size(), 2u);
-    EXPECT_EQ(openvdb::gridPtrCast<openvdb::FloatGrid>((*grids)[0])->tree().activeVoxelCount(), 3u);
+    ASSERT_EQ(grids->size(), 3u);
+    const auto read = openvdb::gridPtrCast<openvdb::FloatGrid>((*grids)[0]);
+    EXPECT_EQ(read->tree().activeVoxelCount(), 3u);
+    EXPECT_NEAR(read->tree().getValue(openvdb::Coord(2, 0, 0)), 0.02f, 1e-4f);
+    EXPECT_EQ(&(*grids)[2]->baseTree(), &(*grids)[0]->baseTree()); // the instance shares the tree
 }
 
 TEST(VdbLayout, AHugeLengthInFileOrGridMetadataIsRefusedNamingTheFile)
