@@ -24,7 +24,9 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 if(VDBPAINT_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1 with line tables, as for TSan: reports keep file and line, and the build of the whole
+  # suite takes about half the time of RelWithDebInfo's -O2 -g.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 # TSan cannot run together with ASan: one of the two per build folder.
