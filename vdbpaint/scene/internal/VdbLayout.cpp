@@ -145,7 +145,6 @@ public:
             openvdb::GridBase::Ptr grid = descriptor.read(in);
             if (!grid) throw InputError(fmt::format("{}: grid {} has an unknown type", file.string(), i));
             if (version >= kPerGridCompression) checkGridHeader(r.at(uint64_t(in.tellg())));
-            grid->setSaveFloatAsHalf(descriptor.saveFloatAsHalf());
             Archive::readGrid(grid, descriptor, in);
             grids->push_back(grid);
             byName[descriptor.uniqueName()] = grid;
