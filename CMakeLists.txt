@@ -24,8 +24,8 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 if(VDBPAINT_SANITIZE)
-  # -O1 with line tables, as for TSan: reports keep file and line, and the build of the whole
-  # suite takes about half the time of RelWithDebInfo's -O2 -g.
+  # -O1 with line tables, as for TSan: reports keep file and line, and each file compiles in less
+  # time and memory than at RelWithDebInfo's -O2 -g (docs/performance.md#sanitizers).
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
