@@ -69,11 +69,14 @@ total_runs() {
   elif [ "$1" = FuzzSceneLoad ] && [ "$ALL_TARGETS" = 1 ]; then echo $((VDBPAINT_FUZZ_RUNS / 4))
   else echo "$VDBPAINT_FUZZ_RUNS"; fi
 }
+# leaks_on_damaged_input TARGET: whether the library under it leaks on bad input (FuzzSceneLoad:
+# OpenVDB 10 keeps the partly read tree of a damaged VDB file).
+leaks_on_damaged_input() { [ "$1" = FuzzSceneLoad ]; }
 # chunk_runs TARGET: the most inputs one process runs (0: no limit). OpenVDB 10 leaks the partly
 # read tree of a damaged VDB file, about 250 KB an input, which passed the 2 GB limit after 6 000
 # to 11 000 inputs; so FuzzSceneLoad runs in processes of 2 500, each going on from the corpus the
 # last one left, with the next seed (its count includes each process's run of that corpus).
-chunk_runs() { if [ "$1" = FuzzSceneLoad ]; then echo 2500; else echo 0; fi; }
+chunk_runs() { if leaks_on_damaged_input "$1"; then echo 2500; else echo 0; fi; }
 # The targets write each input to a file for the parsers that take a path: in memory (tmpfs) they
 # run about three times as many inputs.
 [ -w /dev/shm ] && export TMPDIR=/dev/shm
@@ -81,7 +84,7 @@ export LSAN_OPTIONS="suppressions=$ROOT/tests/lsan.supp"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$ROOT/fuzz/ubsan.supp"
 # leak_check TARGET: 0 for FuzzSceneLoad: OpenVDB 10 leaks the partly read tree of a damaged VDB
 # file (tests/lsan.supp names it, but its frames, without frame pointers, cannot be matched here).
-leak_check() { if [ "$1" = FuzzSceneLoad ]; then echo 0; else echo 1; fi; }
+leak_check() { if leaks_on_damaged_input "$1"; then echo 0; else echo 1; fi; }
 # fuzz_target TARGET LOG: runs TARGET to its limit, one process after another of at most
 # chunk_runs inputs; returns the exit status of the first process that found something.
 fuzz_target() {

@@ -138,13 +138,14 @@ public:
         auto grids = std::make_shared<openvdb::GridPtrVec>();
         std::vector<openvdb::io::GridDescriptor> descriptors;
         NamedGridMap byName;
+        // Older formats lay a grid out differently: only their header is checked.
+        const bool checkGrids = version >= kPerGridCompression;
         for (int32_t i = 0; i < count; ++i) {
-            // Older formats lay a grid out differently: only their header was checked.
-            if (version >= kPerGridCompression) checkDescriptor(r.at(uint64_t(in.tellg())));
+            if (checkGrids) checkDescriptor(r.at(uint64_t(in.tellg())));
             openvdb::io::GridDescriptor descriptor;
             openvdb::GridBase::Ptr grid = descriptor.read(in);
             if (!grid) throw InputError(fmt::format("{}: grid {} has an unknown type", file.string(), i));
-            if (version >= kPerGridCompression) checkGridHeader(r.at(uint64_t(in.tellg())));
+            if (checkGrids) checkGridHeader(r.at(uint64_t(in.tellg())));
             Archive::readGrid(grid, descriptor, in);
             grids->push_back(grid);
             byName[descriptor.uniqueName()] = grid;
