@@ -45,4 +45,4 @@ add_test(NAME layering
 
 # batch --slurm on a single-node Slurm cluster the script starts (slurm-wlm, munge; skips without them).
 add_test(NAME SlurmBatch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm-batch.sh $<TARGET_FILE:vdbpaint_cli>)
-set_tests_properties(SlurmBatch PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+set_tests_properties(SlurmBatch PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 ENVIRONMENT "${VDBPAINT_TEST_ENV}")
