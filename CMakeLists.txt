@@ -22,6 +22,13 @@ if(VDBPAINT_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${VDBPAINT_CCACHE})
 endif()
 
+# Sources compile in batches of 8 (one translation unit each): a fresh build takes about half the
+# CPU time, since each batch parses and instantiates the OpenVDB, TBB and OpenCV headers once
+# (docs/performance.md#build-time). OFF rebuilds only the edited file, for quick edit-compile cycles.
+option(VDBPAINT_UNITY_BUILD "Compile the sources in batches (CMake's unity build)" ON)
+set(CMAKE_UNITY_BUILD ${VDBPAINT_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 if(VDBPAINT_SANITIZE)
   # -O1 with line tables, as for TSan: reports keep file and line, and each file compiles in less

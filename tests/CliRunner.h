@@ -72,4 +72,12 @@ inline CliResult runCli(const std::filesystem::path& cwd, const std::string& arg
     return runCliUnder(memoryLimitKiB > 0 ? "-v " + std::to_string(memoryLimitKiB) : "", cwd, args, tag);
 }
 
+/// The temporary files (AtomicFile's `.tmp-<pid>` names) a command left in  dir.
+inline size_t temporariesIn(const std::filesystem::path& dir)
+{
+    size_t n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) n += e.path().filename().string().find(".tmp-") != std::string::npos;
+    return n;
+}
+
 } // namespace vdbpaint::test

@@ -65,7 +65,7 @@ void Viewer::takeSuggestions()
         return;
     }
     mNextSuggestion = 0;
-    showNextSuggestion(fmt::format(" (found in {:.0f} ms)", msSince(mSuggestionStart)));
+    showNextSuggestion(fmt::format(" (found in {:.0f} ms)", millisecondsSince(mSuggestionStart)));
 }
 
 void Viewer::showNextSuggestion(const std::string& note)
@@ -98,7 +98,7 @@ bool Viewer::ensureSegments()
     if (mView) mView->relink(scene);
     mImageStale = true;
     message(fmt::format("segments: {} over {} surface voxels, computed in {:.2f} s", stats.segments, stats.surfaceVoxels,
-                        1e-3 * msSince(start)));
+                        1e-3 * millisecondsSince(start)));
     return true;
 }
 
@@ -137,7 +137,7 @@ void Viewer::showProvenance()
     mProvenanceStale = false;
     mProvenanceShown = Clock::now();
     mImageStale = mTextDirty = true;
-    spdlog::debug("provenance updated in {:.1f} ms", msSince(start));
+    spdlog::debug("provenance updated in {:.1f} ms", millisecondsSince(start));
 }
 
 void Viewer::setDisplay(DisplayMode mode)

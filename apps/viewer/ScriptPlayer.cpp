@@ -120,7 +120,7 @@ void Viewer::scriptType(const ScriptEvent& e)
 void Viewer::scriptWait(double ms)
 {
     const auto start = Clock::now();
-    while (msSince(start) < ms) {
+    while (millisecondsSince(start) < ms) {
         frame();
         // Idle frames sleep as the window's timer would; a playing sequence runs frame after frame.
         if (!mLastTick.qChanged && !mPlaying && !mReplayPlaying) std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -66,7 +66,7 @@ void Viewer::buildScene()
         mSession = std::make_unique<PaintSession>(std::move(scene), mOptions.session);
         if (mOptions.save.empty()) mOptions.save = mOptions.scene;
         spdlog::info("{}: {} band voxels, opened in {:.1f} s", mOptions.scene.string(), mSession->solver().bandVoxelCount(),
-                     msSince(start) * 1e-3);
+                     millisecondsSince(start) * 1e-3);
     }
     Scene& scene = mSession->scene();
     const bool noClasses = scene.classes.size() < 2;
@@ -386,9 +386,9 @@ void Viewer::frame()
     if (mLastTick.changedLabels > 0) mProvenanceStale = true;
     // The provenance view follows the labels, at most once a second and not during a drag (an
     // update reads the whole band).
-    if (mDisplay == DisplayMode::Provenance && mProvenanceStale && !mDrag.active && msSince(mProvenanceShown) > 1000.0)
+    if (mDisplay == DisplayMode::Provenance && mProvenanceStale && !mDrag.active && millisecondsSince(mProvenanceShown) > 1000.0)
         showProvenance();
-    if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && !mReplay && msSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes)
+    if (mOptions.autosaveMinutes > 0 && mSession->unsaved() && !mReplay && millisecondsSince(mLastAutosave) > 6e4 * mOptions.autosaveMinutes)
         save(true);
     // An idle window is not redrawn: llvmpipe would spend a core on it.
     if (mImageStale || mViewStale || mTextDirty || mLastTick.steps > 0 || mPlaying || mReplayPlaying || mDrag.active) render();

@@ -13,6 +13,7 @@
 #include "viewer/KeyMap.h"
 #include "viewer/SequencePlayer.h"
 
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/fusion/TsdfIntegrator.h"
 #include "vdbpaint/io/SequenceReader.h"
 #include "vdbpaint/label/GeodesicSuggestions.h"
@@ -50,7 +51,6 @@ class vtkTextActor;
 namespace vdbpaint::viewer {
 
 using Clock = std::chrono::steady_clock;
-inline double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 struct ViewerOptions {
     std::filesystem::path scene;      ///< volume to open (empty with a sequence)

@@ -266,7 +266,7 @@ void Viewer::setCameraPose(const Pose& cameraToWorld, double verticalFovDegrees)
     mViewStale = true;
 }
 
-bool Viewer::cameraSettled() const { return msSince(mLastCameraChange) > kSettleMs; }
+bool Viewer::cameraSettled() const { return millisecondsSince(mLastCameraChange) > kSettleMs; }
 
 void Viewer::updateBounds()
 {
@@ -363,7 +363,7 @@ void Viewer::refreshView()
 {
     const auto start = Clock::now();
     mView = splattedView(viewIntrinsics(), viewPose());
-    mStats.fullViewMs.push_back(msSince(start));
+    mStats.fullViewMs.push_back(millisecondsSince(start));
     mViewStale = false;
     mImageStale = true;
 }
@@ -536,7 +536,7 @@ void Viewer::updateText()
 {
     // Text is re-rasterised whenever it changes, which is slow on llvmpipe: the figures are
     // refreshed 4 times a second, anything the user did at once.
-    if (!mTextDirty && msSince(mFpsShown) < 250.0) return;
+    if (!mTextDirty && millisecondsSince(mFpsShown) < 250.0) return;
     mTextDirty = false;
     mFpsShown = Clock::now();
     setText(mStatus, statusText());
@@ -549,7 +549,7 @@ std::string Viewer::statusText() const
     std::string status = statusLines();
     if (mTyping) status += fmt::format("\nnew class name: {}_  (Return adds, Esc cancels)", *mTyping);
     else if (mQuitAsked) status += "\nUnsaved strokes: y saves and quits, n quits without saving, Esc keeps working";
-    else if (!mMessage.empty() && msSince(mMessageTime) < 1e3 * kMessageSeconds) status += "\n" + mMessage;
+    else if (!mMessage.empty() && millisecondsSince(mMessageTime) < 1e3 * kMessageSeconds) status += "\n" + mMessage;
     return status + "\n? for help";
 }
 

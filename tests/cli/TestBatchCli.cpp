@@ -23,7 +23,7 @@ namespace {
 
 /// A fused sample room (scene.vdb, with ground truth), its mesh (scan.ply), a truncated copy
 /// (damaged.ply) and a tiny forest (m.forest), made once per process.
-const fs::path& inputs()
+const fs::path& batchInputs()
 {
     static const struct Inputs {
         fs::path dir = fs::temp_directory_path() / ("vdbpaint-batch-inputs-" + std::to_string(::getpid()));
@@ -43,7 +43,7 @@ const fs::path& inputs()
     return in.dir;
 }
 
-std::string input(const char* name) { return quote(inputs() / name); }
+std::string batchInput(const char* name) { return quote(batchInputs() / name); }
 
 /// The rows of summary.tsv by id (the first of an id): its cells (status, seconds, band_voxels, accuracy, label_checksum, classes, error).
 std::map<std::string, std::vector<std::string>> summary(const fs::path& file)
@@ -67,7 +67,7 @@ std::map<std::string, std::vector<std::string>> summary(const fs::path& file)
 
 std::string batch(const std::string& manifest, const std::string& out, const std::string& more = "")
 {
-    return "batch " + manifest + " --model " + input("m.forest") + " -o " + out + " --export labels --iterations 20 --threads 2 " + more;
+    return "batch " + manifest + " --model " + batchInput("m.forest") + " -o " + out + " --export labels --iterations 20 --threads 2 " + more;
 }
 
 size_t temporariesUnder(const fs::path& dir)
@@ -83,16 +83,16 @@ TEST(BatchCli, BadRowsAreNamedByFileAndLineAndTheOtherRowsRun)
 {
     TempDir tmp;
     writeText(tmp.path / "scans.tsv", "id\tinput\tvoxel\n"
-                                      "room\t" + (inputs() / "scene.vdb").string() + "\t\n"
+                                      "room\t" + (batchInputs() / "scene.vdb").string() + "\t\n"
                                       "gone\tmissing.ply\t0.05\n"
-                                      "room\t" + (inputs() / "scan.ply").string() + "\t0.05\n"
-                                      "damaged\t" + (inputs() / "damaged.ply").string() + "\t0.05\n"
-                                      "mesh\t" + (inputs() / "scan.ply").string() + "\t0.05\n");
+                                      "room\t" + (batchInputs() / "scan.ply").string() + "\t0.05\n"
+                                      "damaged\t" + (batchInputs() / "damaged.ply").string() + "\t0.05\n"
+                                      "mesh\t" + (batchInputs() / "scan.ply").string() + "\t0.05\n");
     const CliResult r = runCli(tmp.path, batch("scans.tsv", "out"));
     EXPECT_EQ(r.rc, 1) << r.all();
     EXPECT_NE(r.err.find("scans.tsv:3: " + (tmp.path / "missing.ply").string() + ": no such file or folder"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("scans.tsv:4: duplicate id 'room' (first on line 2)"), std::string::npos) << r.err;
-    EXPECT_NE(r.out.find("damaged: failed: " + (inputs() / "damaged.ply").string() + ": truncated data"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("damaged: failed: " + (batchInputs() / "damaged.ply").string() + ": truncated data"), std::string::npos) << r.out;
     EXPECT_NE(r.err.find("3 of 5 scans failed or did not run, rows 1 (gone), 2 (room), 3 (damaged)"), std::string::npos) << r.err;
     const auto rows = summary(tmp.path / "out" / "summary.tsv");
     ASSERT_EQ(rows.size(), 4u);
@@ -120,8 +120,8 @@ TEST(BatchCli, BadRowsAreNamedByFileAndLineAndTheOtherRowsRun)
 TEST(BatchCli, ARerunSkipsTheDoneScansAndRedoesAChangedOne)
 {
     TempDir tmp;
-    fs::copy_file(inputs() / "scene.vdb", tmp.path / "a.vdb");
-    fs::copy_file(inputs() / "scene.vdb", tmp.path / "b.vdb");
+    fs::copy_file(batchInputs() / "scene.vdb", tmp.path / "a.vdb");
+    fs::copy_file(batchInputs() / "scene.vdb", tmp.path / "b.vdb");
     writeText(tmp.path / "scans.tsv", "id\tinput\na\ta.vdb\nb\tb.vdb\n");
     ASSERT_EQ(runCli(tmp.path, batch("scans.tsv", "out")).rc, 0);
     const std::string recordA = readText(tmp.path / "out" / "a" / "done.tsv");
@@ -147,7 +147,7 @@ TEST(BatchCli, AKillDuringTheRunThenARerunCompletesEveryScanOnce)
 {
     TempDir tmp;
     std::string manifest = "id\tinput\n";
-    for (int i = 0; i < 6; ++i) manifest += "s" + std::to_string(i) + "\t" + (inputs() / "scene.vdb").string() + "\n";
+    for (int i = 0; i < 6; ++i) manifest += "s" + std::to_string(i) + "\t" + (batchInputs() / "scene.vdb").string() + "\n";
     writeText(tmp.path / "scans.tsv", manifest);
     ASSERT_EQ(run("cd " + quote(tmp.path) + " && { " + quote(cliPath()) + " " + batch("scans.tsv", "out", "--export labels,vdb") +
                   " >killed.log 2>&1 & echo $! >batch.pid; }"),
@@ -174,8 +174,8 @@ TEST(BatchCli, AKillDuringTheRunThenARerunCompletesEveryScanOnce)
 TEST(BatchCli, JobsRunTheRowsInProcessesWithTheSameLabels)
 {
     TempDir tmp;
-    writeText(tmp.path / "scans.tsv", "id\tinput\tvoxel\nroom\t" + (inputs() / "scene.vdb").string() + "\t\nmesh\t" +
-                                          (inputs() / "scan.ply").string() + "\t0.05\n");
+    writeText(tmp.path / "scans.tsv", "id\tinput\tvoxel\nroom\t" + (batchInputs() / "scene.vdb").string() + "\t\nmesh\t" +
+                                          (batchInputs() / "scan.ply").string() + "\t0.05\n");
     ASSERT_EQ(runCli(tmp.path, batch("scans.tsv", "one")).rc, 0);
     const CliResult jobs = runCli(tmp.path, batch("scans.tsv", "two", "--jobs 2"), "jobs");
     ASSERT_EQ(jobs.rc, 0) << jobs.all();

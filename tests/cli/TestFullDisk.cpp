@@ -14,13 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-size_t temporariesIn(const fs::path& dir)
-{
-    size_t n = 0;
-    for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string().find(".tmp-") != std::string::npos;
-    return n;
-}
-
 /// Runs @a args once without a limit (which must write @a output), then again under a 16 KiB
 /// file-size limit, which must fail naming @a output and keep the first run's file.
 void expectFailedWriteKeepsTheFile(const fs::path& dir, const std::string& args, const std::string& output)

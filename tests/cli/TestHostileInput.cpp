@@ -25,8 +25,6 @@ using namespace vdbpaint;
 using namespace vdbpaint::test;
 namespace fs = std::filesystem;
 
-namespace {
-
 /// A small sequence, its volume, strokes, a labelled volume, a forest and a mesh, made once.
 class CliHostile : public ::testing::Test {
 protected:
@@ -76,8 +74,6 @@ protected:
 };
 
 fs::path CliHostile::dir;
-
-} // namespace
 
 TEST_F(CliHostile, InvalidOptionsAreRefusedNamingTheOption)
 {

@@ -109,13 +109,6 @@ pid_t writerPid(const fs::path& dir, const Writer& w, Background& bg)
     return std::stoi(readText(dir / "viewer.pid"));
 }
 
-size_t temporariesIn(const fs::path& dir)
-{
-    size_t n = 0;
-    for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string().find(".tmp-") != std::string::npos;
-    return n;
-}
-
 /// Whether @a file is complete: its reader accepts it.
 bool loads(const fs::path& file)
 {

@@ -162,6 +162,8 @@ bool runs(const fs::path& dir, const std::string& args, const std::string& tag)
     return r.rc == 0;
 }
 
+} // namespace
+
 class TranslatedScene : public ::testing::Test {
 protected:
     static void SetUpTestSuite()
@@ -252,8 +254,6 @@ void TranslatedScene::expectSameAsTheOriginal(const openvdb::Vec3d& offset)
     ASSERT_TRUE(ea && eb);
     EXPECT_EQ(differingVoxels(*ea, *eb), 0u);
 }
-
-} // namespace
 
 TEST_F(TranslatedScene, AMovedSceneLabelsRendersPredictsAndExportsAsTheOriginal)
 {

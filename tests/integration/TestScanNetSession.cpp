@@ -13,11 +13,11 @@ using namespace vdbpaint::test;
 
 namespace {
 
-const char* kScan = "scannet-rooms/scene0001_00.labels.ply";
+const char* kSessionScan = "scannet-rooms/scene0001_00.labels.ply";
 
 Scene importRoom()
 {
-    Scene scene = importScan(readPly(sharedData() / kScan), ImportParams{});
+    Scene scene = importScan(readPly(sharedData() / kSessionScan), ImportParams{});
     scene.classes = ClassTable::read(sharedData() / "scannet-rooms" / "nyu40-classes.txt");
     return scene;
 }
@@ -26,7 +26,7 @@ Scene importRoom()
 
 TEST(ScanNetSession, CorrectiveRoundsRaiseAccuracyAndReplayExactly)
 {
-    VDBPAINT_REQUIRE_DATA(kScan);
+    VDBPAINT_REQUIRE_DATA(kSessionScan);
     Scene scene = importRoom();
     SessionParams params;
     params.rounds = 2;

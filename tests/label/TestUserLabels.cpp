@@ -49,7 +49,7 @@ std::map<Coord, int> expected(int id, const Inside& inside)
     return out;
 }
 
-Eigen::Vector3d world(double i, double j, double k) { return Eigen::Vector3d(i, j, k) * kVoxel; }
+Eigen::Vector3d worldOfIndex(double i, double j, double k) { return Eigen::Vector3d(i, j, k) * kVoxel; }
 
 } // namespace
 
@@ -57,7 +57,7 @@ TEST(UserLabels, PaintLabelsOnlySurfaceVoxelsWithinRadius)
 {
     Scene scene = planeScene();
     EXPECT_FALSE(scene.userLabel);
-    const UserLabelEdit edit = paintUserLabels(scene, 1, 5.5 * kVoxel, {world(0, 0, 0)});
+    const UserLabelEdit edit = paintUserLabels(scene, 1, 5.5 * kVoxel, {worldOfIndex(0, 0, 0)});
     ASSERT_TRUE(scene.userLabel);
     const auto want = expected(1, [](int i, int j, int k) { return i * i + j * j + k * k <= 30.25; });
     EXPECT_EQ(labels(scene), want);
@@ -76,13 +76,13 @@ TEST(UserLabels, PaintLabelsOnlySurfaceVoxelsWithinRadius)
     EXPECT_EQ(edit.bounds(), openvdb::CoordBBox(Coord(-5, -5, -1), Coord(5, 5, 1)));
     EXPECT_TRUE(UserLabelEdit().bounds().empty());
     // The same paint again changes nothing.
-    EXPECT_TRUE(paintUserLabels(scene, 1, 5.5 * kVoxel, {world(0, 0, 0)}).changes.empty());
+    EXPECT_TRUE(paintUserLabels(scene, 1, 5.5 * kVoxel, {worldOfIndex(0, 0, 0)}).changes.empty());
 }
 
 TEST(UserLabels, PaintFollowsThePolylineIncludingItsEnds)
 {
     Scene scene = planeScene();
-    paintUserLabels(scene, 2, 2.5 * kVoxel, {world(-10, 0, 0), world(10, 0, 0), world(10, 12, 0)});
+    paintUserLabels(scene, 2, 2.5 * kVoxel, {worldOfIndex(-10, 0, 0), worldOfIndex(10, 0, 0), worldOfIndex(10, 12, 0)});
     // Two capsules: along x at y = 0 for |x| <= 10, and along y at x = 10 for 0 <= y <= 12.
     const auto capsule = [](double along, double lo, double hi, double across) {
         const double d = along < lo ? lo - along : along > hi ? along - hi : 0.0;
@@ -96,7 +96,7 @@ TEST(UserLabels, PaintFollowsThePolylineIncludingItsEnds)
 TEST(UserLabels, BrushLargerThanTheSceneLabelsEverySurfaceVoxel)
 {
     Scene scene = planeScene();
-    const UserLabelEdit edit = paintUserLabels(scene, 1, 10.0, {world(0, 0, 0)});
+    const UserLabelEdit edit = paintUserLabels(scene, 1, 10.0, {worldOfIndex(0, 0, 0)});
     EXPECT_EQ(edit.changes.size(), size_t(41 * 41 * 3));
     EXPECT_EQ(labels(scene), expected(1, [](int, int, int) { return true; }));
 }
@@ -104,9 +104,9 @@ TEST(UserLabels, BrushLargerThanTheSceneLabelsEverySurfaceVoxel)
 TEST(UserLabels, PaintOverAnotherClassThenUndoAndRedo)
 {
     Scene scene = planeScene();
-    const UserLabelEdit first = paintUserLabels(scene, 1, 5.5 * kVoxel, {world(0, 0, 0)});
+    const UserLabelEdit first = paintUserLabels(scene, 1, 5.5 * kVoxel, {worldOfIndex(0, 0, 0)});
     const auto afterFirst = labels(scene);
-    const UserLabelEdit second = paintUserLabels(scene, 2, 3.5 * kVoxel, {world(4, 0, 0)});
+    const UserLabelEdit second = paintUserLabels(scene, 2, 3.5 * kVoxel, {worldOfIndex(4, 0, 0)});
     const auto afterSecond = labels(scene);
     size_t overpainted = 0;
     for (const auto& c : second.changes) {
@@ -131,10 +131,10 @@ TEST(UserLabels, PaintOverAnotherClassThenUndoAndRedo)
 TEST(UserLabels, EraseThenUndoAndRedo)
 {
     Scene scene = planeScene();
-    paintUserLabels(scene, 1, 5.5 * kVoxel, {world(0, 0, 0)});
-    paintUserLabels(scene, 2, 3.5 * kVoxel, {world(12, 12, 0)});
+    paintUserLabels(scene, 1, 5.5 * kVoxel, {worldOfIndex(0, 0, 0)});
+    paintUserLabels(scene, 2, 3.5 * kVoxel, {worldOfIndex(12, 12, 0)});
     const auto painted = labels(scene);
-    const UserLabelEdit erase = eraseUserLabels(scene, 3.5 * kVoxel, {world(-5, 0, 0), world(5, 0, 0)});
+    const UserLabelEdit erase = eraseUserLabels(scene, 3.5 * kVoxel, {worldOfIndex(-5, 0, 0), worldOfIndex(5, 0, 0)});
     auto remaining = painted;
     for (auto it = remaining.begin(); it != remaining.end();) {
         const Coord& c = it->first;
@@ -155,7 +155,7 @@ TEST(UserLabels, EraseThenUndoAndRedo)
     EXPECT_EQ(labels(scene), remaining);
 
     // Erasing everything leaves no leaves behind.
-    eraseUserLabels(scene, 10.0, {world(0, 0, 0)});
+    eraseUserLabels(scene, 10.0, {worldOfIndex(0, 0, 0)});
     EXPECT_TRUE(labels(scene).empty());
     EXPECT_EQ(scene.userLabel->tree().leafCount(), 0u);
 }
@@ -163,12 +163,12 @@ TEST(UserLabels, EraseThenUndoAndRedo)
 TEST(UserLabels, RejectsBadClassRadiusAndPoints)
 {
     Scene scene = planeScene();
-    EXPECT_THROW(paintUserLabels(scene, 0, 0.05, {world(0, 0, 0)}), InputError);
-    EXPECT_THROW(paintUserLabels(scene, 99, 0.05, {world(0, 0, 0)}), InputError);
-    EXPECT_THROW(paintUserLabels(scene, 1, 0.0, {world(0, 0, 0)}), InputError);
+    EXPECT_THROW(paintUserLabels(scene, 0, 0.05, {worldOfIndex(0, 0, 0)}), InputError);
+    EXPECT_THROW(paintUserLabels(scene, 99, 0.05, {worldOfIndex(0, 0, 0)}), InputError);
+    EXPECT_THROW(paintUserLabels(scene, 1, 0.0, {worldOfIndex(0, 0, 0)}), InputError);
     EXPECT_THROW(paintUserLabels(scene, 1, 0.05, {}), InputError);
     EXPECT_THROW(paintUserLabels(scene, 1, 0.05, {Eigen::Vector3d(0, NAN, 0)}), InputError);
-    EXPECT_THROW(eraseUserLabels(scene, -1.0, {world(0, 0, 0)}), InputError);
+    EXPECT_THROW(eraseUserLabels(scene, -1.0, {worldOfIndex(0, 0, 0)}), InputError);
     // Nothing painted yet: erasing is a no-op.
-    EXPECT_TRUE(eraseUserLabels(scene, 0.05, {world(0, 0, 0)}).changes.empty());
+    EXPECT_TRUE(eraseUserLabels(scene, 0.05, {worldOfIndex(0, 0, 0)}).changes.empty());
 }

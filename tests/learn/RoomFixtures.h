@@ -11,7 +11,7 @@
 
 namespace vdbpaint::test {
 
-constexpr double kVoxel = 0.02, kTrunc = 0.04;
+constexpr double kRoomVoxel = 0.02, kRoomTrunc = 0.04;
 
 struct Block {
     Eigen::Vector3d lo, hi; ///< room coordinates, metres
@@ -30,25 +30,25 @@ inline double boxOutside(const Eigen::Vector3d& q, const Block& b)
 inline Scene room(const Eigen::Vector3d& size, const std::vector<Block>& blocks, const Eigen::Matrix3d& rotation = Eigen::Matrix3d::Identity(),
                   const Eigen::Vector3d& origin = Eigen::Vector3d::Zero(), bool ceiling = false)
 {
-    Scene scene(kVoxel, kTrunc);
+    Scene scene(kRoomVoxel, kRoomTrunc);
     auto sdf = scene.sdf->getAccessor();
     auto weight = scene.weight->getAccessor();
     auto color = scene.color->getAccessor();
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
     for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d corner((c & 1) ? size.x() + kTrunc : -kTrunc, (c & 2) ? size.y() + kTrunc : -kTrunc, (c & 4) ? size.z() + (ceiling ? kTrunc : 0.0) : -kTrunc);
+        const Eigen::Vector3d corner((c & 1) ? size.x() + kRoomTrunc : -kRoomTrunc, (c & 2) ? size.y() + kRoomTrunc : -kRoomTrunc, (c & 4) ? size.z() + (ceiling ? kRoomTrunc : 0.0) : -kRoomTrunc);
         const Eigen::Vector3d p = origin + rotation * corner;
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
     }
-    for (int i = int(std::floor(lo.x() / kVoxel)); i <= int(std::ceil(hi.x() / kVoxel)); ++i)
-        for (int j = int(std::floor(lo.y() / kVoxel)); j <= int(std::ceil(hi.y() / kVoxel)); ++j)
-            for (int k = int(std::floor(lo.z() / kVoxel)); k <= int(std::ceil(hi.z() / kVoxel)); ++k) {
-                const Eigen::Vector3d q = rotation.transpose() * (Eigen::Vector3d(i, j, k) * kVoxel - origin);
-                if (q.z() > size.z() + (ceiling ? kTrunc : 0.0) || (q.array() < -kTrunc).any() || q.x() > size.x() + kTrunc || q.y() > size.y() + kTrunc) continue;
+    for (int i = int(std::floor(lo.x() / kRoomVoxel)); i <= int(std::ceil(hi.x() / kRoomVoxel)); ++i)
+        for (int j = int(std::floor(lo.y() / kRoomVoxel)); j <= int(std::ceil(hi.y() / kRoomVoxel)); ++j)
+            for (int k = int(std::floor(lo.z() / kRoomVoxel)); k <= int(std::ceil(hi.z() / kRoomVoxel)); ++k) {
+                const Eigen::Vector3d q = rotation.transpose() * (Eigen::Vector3d(i, j, k) * kRoomVoxel - origin);
+                if (q.z() > size.z() + (ceiling ? kRoomTrunc : 0.0) || (q.array() < -kRoomTrunc).any() || q.x() > size.x() + kRoomTrunc || q.y() > size.y() + kRoomTrunc) continue;
                 double s = std::min({q.x(), size.x() - q.x(), q.y(), size.y() - q.y(), q.z(), ceiling ? size.z() - q.z() : 1e9});
                 for (const Block& b : blocks) s = std::min(s, boxOutside(q, b));
-                if (!(std::abs(s) < kTrunc)) continue;
+                if (!(std::abs(s) < kRoomTrunc)) continue;
                 sdf.setValue({i, j, k}, float(s));
                 weight.setValue({i, j, k}, 1.0f);
                 color.setValue({i, j, k}, openvdb::Vec3f(0.5f));

@@ -33,7 +33,7 @@ struct ContextRoom {
     std::vector<float> at(double x, double y, double z) const
     {
         std::vector<float> v(size_t(context.dimension()));
-        context.values(openvdb::Coord(int(std::lround(x / kVoxel)), int(std::lround(y / kVoxel)), int(std::lround(z / kVoxel))), v.data());
+        context.values(openvdb::Coord(int(std::lround(x / kRoomVoxel)), int(std::lround(y / kRoomVoxel)), int(std::lround(z / kRoomVoxel))), v.data());
         return v;
     }
 };
@@ -82,7 +82,7 @@ TEST(GeometricContext, RefusesBadParametersAndGivesNaNWithoutSurface)
     GeometricContextParams cell;
     cell.footprintCell = 0.0;
     EXPECT_THROW(GeometricContext(r.scene, r.frame, cell), InputError);
-    const Scene empty(kVoxel, kTrunc);
+    const Scene empty(kRoomVoxel, kRoomTrunc);
     const GeometricContext none(empty, r.frame);
     std::vector<float> v(size_t(none.dimension()));
     none.values(openvdb::Coord(0), v.data());

@@ -76,7 +76,7 @@ TEST(SceneFrame, SmallClutterBelowTheFloorIsIgnored)
     for (int x = 20; x < 30; ++x)
         for (int y = 20; y < 30; ++y)
             for (int dz = -1; dz <= 1; ++dz) { // a 20 x 20 cm shelf 40 cm below the floor
-                sdf.setValue({x, y, -20 + dz}, float(dz * kVoxel));
+                sdf.setValue({x, y, -20 + dz}, float(dz * kRoomVoxel));
                 weight.setValue({x, y, -20 + dz}, 1.0f);
             }
     const SceneFrame frame = estimateSceneFrame(scene, Eigen::Vector3f(0, 0, 1));
@@ -85,7 +85,7 @@ TEST(SceneFrame, SmallClutterBelowTheFloorIsIgnored)
 
 TEST(SceneFrame, EmptySceneNeedsAGivenUp)
 {
-    const Scene scene(kVoxel, kTrunc);
+    const Scene scene(kRoomVoxel, kRoomTrunc);
     EXPECT_THROW(estimateSceneFrame(scene), InputError);
     const SceneFrame frame = estimateSceneFrame(scene, Eigen::Vector3f(0, 1, 0));
     EXPECT_EQ(frame.up, Eigen::Vector3f(0, 1, 0));

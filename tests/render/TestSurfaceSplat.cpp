@@ -14,16 +14,16 @@ using namespace vdbpaint::test;
 
 namespace {
 
-const Eigen::Vector3d kCentre(0, 0, 1.2);
-const Pose kFront = lookAt({0, 0, 0}, kCentre, {0, -1, 0});
+const Eigen::Vector3d kSphereCentre(0, 0, 1.2);
+const Pose kFrontView = lookAt({0, 0, 0}, kSphereCentre, {0, -1, 0});
 
 /// A green sphere in front of a red wall, fused from the front, 1 cm voxels.
 Scene fusedSphereAndWall()
 {
-    const auto sphere = sphereHit(kCentre, 0.3);
+    const auto sphere = sphereHit(kSphereCentre, 0.3);
     const auto wall = planeHit({0, 0, 1}, 1.8);
     const Intrinsics k = testCamera();
-    RgbdFrame frame = renderFrame(k, kFront, [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+    RgbdFrame frame = renderFrame(k, kFrontView, [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
         return sphere(o, d) ? sphere(o, d) : wall(o, d);
     });
     for (int v = 0; v < k.height; ++v)
@@ -42,8 +42,8 @@ TEST(SurfaceSplat, TheViewMatchesTheRayCastOne)
     VisibleSurface surface(kPictureBandVoxels);
     const auto& points = surface.extractAll(scene);
     SurfaceSplat splat;
-    splat.render(points, k, kFront, scene.voxelSize());
-    const RenderedView splatted = splat.renderedView(points), cast = rayCast(scene, k, kFront);
+    splat.render(points, k, kFrontView, scene.voxelSize());
+    const RenderedView splatted = splat.renderedView(points), cast = rayCast(scene, k, kFrontView);
     int both = 0, castOnly = 0, splatOnly = 0, sameDepth = 0, sameColour = 0;
     // The frame's edge is left out: rays that enter the fused band sideways there miss it.
     for (int v = kEdge; v < k.height - kEdge; ++v)
@@ -61,7 +61,7 @@ TEST(SurfaceSplat, TheViewMatchesTheRayCastOne)
     EXPECT_LT(castOnly + splatOnly, 0.01 * both) << castOnly << " only in the cast, " << splatOnly << " only splatted";
     EXPECT_GE(sameDepth, 0.98 * both);   // the sphere's silhouette may show the wall in one and not the other
     EXPECT_GE(sameColour, 0.98 * both);
-    const SurfaceView view(scene, k, kFront, splatted);
+    const SurfaceView view(scene, k, kFrontView, splatted);
     EXPECT_EQ(view.surfacePixels(), size_t(cv::countNonZero(splatted.depth)));
     // The point under the centre pixel is on the sphere's front, 0.9 m away.
     const auto hit = view.pick(160, 120);
@@ -77,7 +77,7 @@ TEST(SurfaceSplat, TheImageDoesNotDependOnTheThreadCount)
         const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
         VisibleSurface surface;
         SurfaceSplat splat;
-        splat.render(surface.extractAll(scene), k, kFront, scene.voxelSize());
+        splat.render(surface.extractAll(scene), k, kFrontView, scene.voxelSize());
         return splat.renderedView(surface.extractAll(scene)).depth;
     };
     const cv::Mat one = depth(1), two = depth(2);
@@ -90,7 +90,7 @@ TEST(SurfaceSplat, PointsFacingAwayAreNotDrawn)
     VisibleSurface surface;
     SurfaceSplat splat;
     // From behind the wall only the wall's back (and the sphere's unobserved back) would show.
-    const Pose behind = lookAt({0, 0, 3.0}, kCentre, {0, -1, 0});
+    const Pose behind = lookAt({0, 0, 3.0}, kSphereCentre, {0, -1, 0});
     splat.render(surface.extractAll(scene), testCamera(160, 120), behind, scene.voxelSize());
     EXPECT_EQ(cv::countNonZero(splat.renderedView(surface.extractAll(scene)).depth), 0);
 }

@@ -42,9 +42,9 @@ Scene translatedCopy(const Scene& scene, const Eigen::Vector3d& offset, const Te
     return Scene::load(tmp.path / "moved.vdb");
 }
 
-class TranslatedView : public ::testing::TestWithParam<Eigen::Vector3d> {};
-
 } // namespace
+
+class TranslatedView : public ::testing::TestWithParam<Eigen::Vector3d> {};
 
 TEST_P(TranslatedView, PicksSeesAndFusesAsTheOriginal)
 {

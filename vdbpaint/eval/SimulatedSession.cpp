@@ -1,6 +1,8 @@
 #include "vdbpaint/eval/SimulatedSession.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
+#include "vdbpaint/eval/internal/UniformBelow.h"
 #include "vdbpaint/label/GeodesicSuggestions.h"
 #include "vdbpaint/label/VoxelRegions.h"
 
@@ -84,24 +86,12 @@ std::vector<Stroke> correctiveDabs(const Scene& scene, const openvdb::Int32Grid&
     return dabs;
 }
 
-/// Uniform in 0..n-1 by rejection: unlike std::uniform_int_distribution, the same on every
-/// standard library (as in SimulatedUser.cpp).
-uint64_t uniformBelow(std::mt19937_64& rng, uint64_t n)
-{
-    const uint64_t max = std::numeric_limits<uint64_t>::max();
-    const uint64_t limit = max - max % n;
-    uint64_t x;
-    do x = rng();
-    while (x >= limit);
-    return x % n;
-}
-
 std::vector<Stroke> randomDabs(const Scene& scene, const std::vector<GtVoxel>& paintable, std::mt19937_64& rng,
                                const SessionParams& params)
 {
     std::vector<Stroke> dabs;
     for (int i = 0; i < params.perRound && !paintable.empty(); ++i) {
-        const GtVoxel& v = paintable[uniformBelow(rng, paintable.size())];
+        const GtVoxel& v = paintable[internal::uniformBelow(rng, paintable.size())];
         dabs.push_back(dabAt(scene.transform()->indexToWorld(v.ijk), v.label, params.radius));
     }
     return dabs;
@@ -168,11 +158,6 @@ void checkParams(const Scene& scene, const openvdb::Int32Grid& gt, const Session
     for (auto it = gt.cbeginValueOn(); it; ++it)
         if (*it != 0 && !scene.classes.contains(*it))
             throw InputError(fmt::format("ground-truth class {} is not in the class table", *it));
-}
-
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 } // namespace

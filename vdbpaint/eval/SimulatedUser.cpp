@@ -1,6 +1,7 @@
 #include "vdbpaint/eval/SimulatedUser.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/eval/internal/UniformBelow.h"
 
 #include <fmt/format.h>
 #include <openvdb/tree/LeafManager.h>
@@ -77,18 +78,6 @@ int32_t majorityLabel(const InstanceVoxel* begin, const InstanceVoxel* end)
     return best;
 }
 
-/// Uniform in 0..n-1 by rejection: unlike std::uniform_int_distribution, the same on every
-/// standard library.
-uint64_t uniformBelow(std::mt19937_64& rng, uint64_t n)
-{
-    const uint64_t max = std::numeric_limits<uint64_t>::max();
-    const uint64_t limit = max - max % n; // a multiple of n
-    uint64_t x;
-    do x = rng();
-    while (x >= limit);
-    return x % n;
-}
-
 } // namespace
 
 std::vector<Stroke> simulateDabs(const Scene& scene, const SimulatedUserParams& params, size_t* instances)
@@ -118,7 +107,7 @@ std::vector<Stroke> simulateDabs(const Scene& scene, const SimulatedUserParams& 
             order.resize(n);
             std::iota(order.begin(), order.end(), size_t(0));
             for (size_t i = 0; i < k; ++i) {
-                std::swap(order[i], order[i + uniformBelow(rng, n - i)]);
+                std::swap(order[i], order[i + internal::uniformBelow(rng, n - i)]);
                 const openvdb::Vec3d p = scene.gtInstance->indexToWorld(begin[order[i]].ijk);
                 Stroke dab;
                 dab.kind = Stroke::Kind::Paint;

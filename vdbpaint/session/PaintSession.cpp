@@ -1,6 +1,7 @@
 #include "vdbpaint/session/PaintSession.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 
 #include <fmt/format.h>
 
@@ -35,11 +36,6 @@ UserLabelEdit labelDifference(const openvdb::Int32Grid* now, const openvdb::Int3
             if (*it != 0 && valueOf(now, it.getCoord()) == 0) edit.changes.push_back({it.getCoord(), 0, *it});
     edit.sortChanges();
     return edit;
-}
-
-double msSince(std::chrono::steady_clock::time_point start)
-{
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
 } // namespace
@@ -192,7 +188,7 @@ void PaintSession::pollTraining(TickReport& report)
         mTrainer->enqueue(std::move(batch));
     }
     if (mMode != SessionMode::Train || mPaused || !mSampler || mNextBatch.valid() || mTrainer->pending() > 0) return;
-    if (mLabelsChangedSinceSnapshot && msSince(mLabelsTaken) > 1e3 * mParams.labelRefreshSeconds) {
+    if (mLabelsChangedSinceSnapshot && millisecondsSince(mLabelsTaken) > 1e3 * mParams.labelRefreshSeconds) {
         startTraining();
         report.message = fmt::format("train: labels retaken ({} classes)", mSampler->classCount());
     }
@@ -242,7 +238,7 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
 {
     TickReport report;
     const auto start = std::chrono::steady_clock::now();
-    if (mStale && !mPaused && (mScene.userLabel || mForestUnaries) && msSince(mLastRefresh) > 1000.0) ensureFresh();
+    if (mStale && !mPaused && (mScene.userLabel || mForestUnaries) && millisecondsSince(mLastRefresh) > 1000.0) ensureFresh();
     report.topologyChanged = mTopologyPending;
     mTopologyPending = false;
     if (mTrainer || mMode == SessionMode::Train) pollTraining(report);
@@ -265,7 +261,7 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
         else
             s = mSolver->step();
         if (s.leavesVisited == 0) break;
-        const double ms = msSince(s0);
+        const double ms = millisecondsSince(s0);
         stepMs += ms;
         // Half the budget per step: the focus box or the slabs follow the measured time.
         if (focus) {
@@ -283,7 +279,7 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
         report.changedLabels += s.changedLabels;
         report.qChanged = report.qChanged || s.voxelsUpdated > 0;
         if (s.changedLabels == 0 && s.largestChange <= mSolver->params().tolerance) break;
-        if (msSince(start) >= budgetMs) break;
+        if (millisecondsSince(start) >= budgetMs) break;
     }
     if (report.steps) report.msPerStep = stepMs / report.steps;
     if (report.changedLabels) mLabelsChangedSinceSnapshot = true;

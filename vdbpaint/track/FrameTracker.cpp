@@ -1,6 +1,7 @@
 #include "vdbpaint/track/FrameTracker.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/render/SurfacePoints.h"
 #include "vdbpaint/track/internal/IntensityMaps.h"
 #include "vdbpaint/track/internal/ModelMaps.h"
@@ -20,11 +21,6 @@ namespace {
 
 constexpr int kMaxLevels = 4;
 constexpr int kMinTrackedWidth = 40;
-
-double elapsedMs(std::chrono::steady_clock::time_point since)
-{
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
-}
 
 void checkParams(const TrackingParams& p)
 {
@@ -125,14 +121,14 @@ TrackingResult FrameTracker::track(const cv::Mat& depth, const Intrinsics& intri
     const auto& target = mSplatter->splat(model, camera, mPose, mScene.voxelSize(), levels);
     if (readsModelColour())
         mReference = internal::intensityPyramidOf(mSplatter->intensity(model), levels);
-    result.modelViewMs = elapsedMs(t0);
+    result.modelViewMs = millisecondsSince(t0);
 
     t0 = std::chrono::steady_clock::now();
     const auto source = internal::pointPyramid(frameDepth, camera, levels);
     std::vector<internal::IntensityLevel> frameIntensities = intensities(colour);
     const Pose initial = mParams.predictMotion ? mMotion : Pose::Identity();
     const internal::IcpSolution icp = align(frameDepth, camera, source, target, frameIntensities, initial);
-    result.alignMs = elapsedMs(t0);
+    result.alignMs = millisecondsSince(t0);
 
     result.cameraToWorld = mPose * icp.sourceToTarget;
     result.inliers = icp.inliers;

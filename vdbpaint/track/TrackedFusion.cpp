@@ -1,6 +1,7 @@
 #include "vdbpaint/track/TrackedFusion.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/track/internal/PointMaps.h"
 
 #include <fmt/format.h>
@@ -10,15 +11,6 @@
 #include <chrono>
 
 namespace vdbpaint {
-
-namespace {
-
-double elapsedMs(std::chrono::steady_clock::time_point since)
-{
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
-}
-
-} // namespace
 
 double TrackedFusionReport::median(std::vector<double> values)
 {
@@ -73,7 +65,7 @@ std::optional<RgbdFrame> TrackedFrameFusion::fuseFrame(size_t index, const Frame
         const auto t0 = std::chrono::steady_clock::now();
         mIntegrator.integrate(frame);
         if (mTracker.readsModelColour()) mIntegrator.flush(); // the next frame's model view reads the colour grid
-        mReport.integrationMs.push_back(elapsedMs(t0));
+        mReport.integrationMs.push_back(millisecondsSince(t0));
         ++mReport.fused;
         mReport.trajectory.push_back({trajectoryTime(mSequence, index), frame.cameraToWorld});
         mReport.frameIndices.push_back(index);
@@ -88,7 +80,7 @@ TrackedFusionReport TrackedFrameFusion::finish()
 {
     const auto t0 = std::chrono::steady_clock::now();
     mIntegrator.flush();
-    mReport.flushMs = elapsedMs(t0);
+    mReport.flushMs = millisecondsSince(t0);
     return mReport;
 }
 

@@ -10,8 +10,6 @@ namespace vdbpaint::internal {
 
 namespace {
 
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
 /// Half the resolution: each pixel keeps the nearest point of its 2x2 block (a point, not an
 /// average, so it stays on the surface).
 void halveLevel(const PointLevel& fine, PointLevel& coarse)

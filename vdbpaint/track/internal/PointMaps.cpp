@@ -10,7 +10,6 @@ namespace vdbpaint::internal {
 
 namespace {
 
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 /// Largest depth step between the neighbours of a normal, as a fraction of its depth, at full resolution.
 constexpr float kNormalMaxJumpFraction = 0.05f;
 

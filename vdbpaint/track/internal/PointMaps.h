@@ -7,9 +7,13 @@
 
 #include <opencv2/core.hpp>
 
+#include <limits>
 #include <vector>
 
 namespace vdbpaint::internal {
+
+/// Marks a pixel without a point, normal or intensity.
+inline constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 /// One pyramid level: points and normals in the camera's frame, pixel for pixel.
 struct PointLevel {
