@@ -40,9 +40,9 @@ MeanFieldParams paramsFor(MeanFieldMethod method)
     return p;
 }
 
-class MeanFieldBothMethods : public ::testing::TestWithParam<MeanFieldMethod> {};
-
 } // namespace
+
+class MeanFieldBothMethods : public ::testing::TestWithParam<MeanFieldMethod> {};
 
 TEST(ClassDistribution, PacksFourClassesIntoOneInt64)
 {
