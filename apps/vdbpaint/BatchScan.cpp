@@ -4,6 +4,7 @@
 #include "Steps.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/LabelEvaluation.h"
 #include "vdbpaint/scene/VolumeCheck.h"
@@ -115,7 +116,7 @@ ScanRecord runScan(const BatchRun& run, const ManifestRow& row, const fs::path& 
         if (scores.evaluated > 0) record.accuracy = scores.overallAccuracy;
     }
     // Whole milliseconds, as the record keeps them: a rerun's summary then rounds them as this one does.
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = secondsSince(start);
     record.seconds = std::round(seconds * 1000.0) / 1000.0;
     return record;
 }

@@ -3,6 +3,7 @@
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/io/PlyFile.h"
 #include "vdbpaint/scene/LevelSetImport.h"
@@ -115,7 +116,7 @@ void runImport(ImportArgs& args)
     Imported imported = importInput(args);
     const Scene& scene = imported.scene;
     scene.save(args.output);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = secondsSince(start);
     fmt::print("imported {} at {:.6g} m voxels: {} active voxels, {:.1f} MiB, {} gt-labelled voxels, {:.2f} s -> {}\n", imported.what,
                scene.voxelSize(), scene.activeVoxelCount(), double(scene.memoryBytes()) / (1024.0 * 1024.0),
                scene.gtLabel ? scene.gtLabel->activeVoxelCount() : 0, seconds, args.output);

@@ -5,6 +5,7 @@
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/sample/SyntheticScene.h"
 
@@ -50,7 +51,7 @@ void runSample(SampleArgs& args)
     sample::writeSampleSequence(scene, args.output, args.options,
                                 [&](int done) { bar.update(size_t(done), size_t(total)); });
     bar.finish();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = secondsSince(start);
 
     spdlog::info("wrote {} frames to {} in {:.2f} s: frame-NNNNNN.{{color,depth,label,instance}}.png, "
                  "frame-NNNNNN.pose.txt, camera-intrinsics.txt, classes.txt",

@@ -2,6 +2,7 @@
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/segment/SurfaceSegmentation.h"
 
 #include <fmt/format.h>
@@ -45,7 +46,7 @@ void addSegmentCommand(CLI::App& app)
         const auto start = std::chrono::steady_clock::now();
         SegmentationStats stats;
         scene.segment = segmentSurface(scene, args->params, &stats);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double seconds = secondsSince(start);
         scene.save(args->output);
         fmt::print("{} segments over {} surface voxels ({} edges) in {:.2f} s; wrote {}\n", stats.segments, stats.surfaceVoxels,
                    stats.edges, seconds, args->output);

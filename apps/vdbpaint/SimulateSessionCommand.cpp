@@ -3,6 +3,7 @@
 #include "Progress.h"
 
 #include "vdbpaint/core/AtomicFile.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/eval/SessionCurve.h"
@@ -160,7 +161,7 @@ void run(Args& a)
     if (last.round < a.session.rounds)
         fmt::print("stopped early: {}\n", last.scores.correct == last.scores.evaluated ? "every ground-truth voxel is right"
                                                                                       : "the user found nothing more to paint");
-    printSummary(rounds, objects, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    printSummary(rounds, objects, secondsSince(start));
 }
 
 } // namespace

@@ -3,6 +3,7 @@
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/Training.h"
@@ -104,7 +105,7 @@ void addTrainCommand(CLI::App& app)
         });
         bar.finish();
         saveForest(forest, args->output);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double seconds = secondsSince(start);
         fmt::print("trained {} trees on {} samples of {} classes in {:.1f} s: {} nodes, depth {}, {:.2f} ms per 5000 samples per tree; "
                    "wrote {}\n",
                    forest.params().trees, report.samples, report.classes, seconds, forest.nodeCount(), forest.depth(),

@@ -1,6 +1,7 @@
 #include "vdbpaint/fusion/SequenceFusion.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -79,7 +80,7 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
             if (observe) observe(frame);
             const auto t0 = std::chrono::steady_clock::now();
             const IntegrationStats stats = integrator.integrate(frame);
-            ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            ms = millisecondsSince(t0);
             if (stats.voxelsUpdated == 0) {
                 ++report.withoutDepth;
                 ms = -1.0;
@@ -96,7 +97,7 @@ SequenceFusionReport fuseSequence(const SequenceReader& sequence, const FrameRan
     }
     const auto t0 = std::chrono::steady_clock::now();
     integrator.flush();
-    report.flushMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    report.flushMs = millisecondsSince(t0);
     return report;
 }
 

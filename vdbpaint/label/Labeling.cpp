@@ -1,6 +1,7 @@
 #include "vdbpaint/label/Labeling.h"
 
 #include "vdbpaint/label/Enclose.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/label/StrokePlayer.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 
@@ -87,7 +88,7 @@ ConvergenceStats solveToConvergence(MeanFieldSolver& solver, int maxIterations,
     while (result.iterations < maxIterations) {
         const auto start = std::chrono::steady_clock::now();
         const MeanFieldStepStats step = solver.step();
-        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        ms.push_back(millisecondsSince(start));
         ++result.iterations;
         result.lastChangedLabels = step.changedLabels;
         if (onStep) onStep(result.iterations, step);

@@ -1,6 +1,7 @@
 #include "vdbpaint/learn/ForestPrediction.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 
 #include <fmt/format.h>
@@ -101,7 +102,7 @@ openvdb::Int64Grid::Ptr predictBand(const Scene& scene, const VoxelFeatures& fea
         }
     if (stats) {
         stats->voxels = voxels;
-        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        stats->seconds = secondsSince(start);
     }
     return out;
 }

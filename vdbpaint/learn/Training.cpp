@@ -1,6 +1,7 @@
 #include "vdbpaint/learn/Training.h"
 
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/learn/TrainingSampler.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 
@@ -89,7 +90,7 @@ StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::
             batch.features.insert(batch.features.end(), rows.begin(), rows.end());
             batch.labels.insert(batch.labels.end(), draw.labels.begin(), draw.labels.end());
         }
-        r.featureSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        r.featureSeconds += secondsSince(start);
         return batch;
     };
     // The next epoch's batch is drawn on another thread while the forest trains on this one.
@@ -99,7 +100,7 @@ StreamingForest trainForest(const std::vector<const Scene*>& scenes, const std::
         if (epoch + 1 < params.epochs) next = std::async(std::launch::async, drawBatch);
         const auto start = std::chrono::steady_clock::now();
         forest.update(batch);
-        r.trainSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        r.trainSeconds += secondsSince(start);
         r.samples += batch.size();
         if (progress) progress(epoch + 1, params.epochs);
         if (next.valid()) batch = next.get();

@@ -1,6 +1,7 @@
 #include "vdbpaint/session/SessionLog.h"
 
 #include "vdbpaint/core/AtomicFile.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/Error.h"
 
 #include <fmt/format.h>
@@ -92,7 +93,7 @@ SessionLog::~SessionLog()
 bool SessionLog::append(const Stroke& line)
 {
     Stroke timed = line;
-    timed.time = mOffset + std::chrono::duration<double>(std::chrono::steady_clock::now() - mStart).count();
+    timed.time = mOffset + secondsSince(mStart);
     const std::string text = formatLogLine(timed) + "\n";
     if (std::fwrite(text.data(), 1, text.size(), mOut) == text.size() && std::fflush(mOut) == 0) return true;
     if (mFailure.empty()) mFailure = fmt::format("{}: could not write the session log: {}", mFile.string(), std::strerror(errno));
