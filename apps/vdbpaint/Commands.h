@@ -36,7 +36,7 @@ void addMeanFieldOptions(CLI::App& cmd, MeanFieldParams& params, std::string& me
 /// (the library's default, 0, keeps it off in the viewer, which would remake it after every stroke).
 constexpr double kGeodesicPriorWeight = 2.0;
 /// --theta-geo (default kGeodesicPriorWeight) and --geo-length, --geo-tolerance, --geo-colour,
-/// --geo-convex (defined in LabelCommand.cpp).
+/// --geo-convex, --geo-normal-radius (defined in LabelCommand.cpp).
 void addGeodesicOptions(CLI::App& cmd, MeanFieldParams& params);
 /// --seg-threshold, --seg-colour, --seg-convex, --seg-min (defined in SegmentCommand.cpp).
 void addSegmentationOptions(CLI::App& cmd, SegmentationParams& params);

@@ -65,6 +65,10 @@ void addGeodesicOptions(CLI::App& cmd, MeanFieldParams& p)
     cmd.add_option("--geo-convex", p.geodesic.convexFactor, "Geodesic prior: scale of the angle on convex creases (1: no convexity cue)")
         ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
+    cmd.add_option("--geo-normal-radius", p.geodesic.normalRadius,
+                   "Geodesic prior: normals are averaged over the surface voxels within this many voxels (0: each voxel's own sdf gradient)")
+        ->check(CLI::Range(0, 4))
+        ->capture_default_str();
 }
 
 namespace {

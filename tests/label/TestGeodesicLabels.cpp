@@ -1,14 +1,19 @@
-// Tests for label/GeodesicLabels.h and the solver's geodesic prior: labels meet at colour edges
-// rather than half way between the strokes, follow the user labels as they change, do not depend
-// on the thread count, and bad parameters are refused.
+// Tests for label/GeodesicLabels.h and the solver's geodesic prior: averaged normals smooth a
+// scan's noise but keep its creases; labels meet at colour edges rather than half way between
+// the strokes, follow the user labels as they change, do not depend on the thread count, and bad
+// parameters are refused.
 #include "LabelFixtures.h"
 
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/label/GeodesicLabels.h"
 #include "vdbpaint/label/Labeling.h"
+#include "vdbpaint/segment/internal/SurfaceGraph.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
 
 using namespace vdbpaint;
 using namespace vdbpaint::test;
@@ -32,6 +37,63 @@ Scene planeWithTwoDabs()
     paintUserLabels(scene, 1, 0.02, {Eigen::Vector3d(-0.25, 0.0, 0.0)});
     paintUserLabels(scene, 2, 0.02, {Eigen::Vector3d(0.03, 0.0, 0.0)});
     return scene;
+}
+
+/// A floor (z = 0) and a wall (x = 0) meeting in a concave crease, every voxel's sdf moved by up
+/// to 0.3 voxel (a fixed hash): neighbouring sdf gradients differ as on a point scan.
+Scene bumpyFloorAndWall()
+{
+    Scene scene(kPlaneVoxel, 4 * kPlaneVoxel);
+    auto sdf = scene.sdf->getAccessor();
+    auto weight = scene.weight->getAccessor();
+    for (int x = -3; x < 40; ++x)
+        for (int y = 0; y < 30; ++y)
+            for (int z = -3; z < 40; ++z) {
+                const uint32_t hash = (uint32_t(x) * 73856093u) ^ (uint32_t(y) * 19349663u) ^ (uint32_t(z) * 83492791u);
+                const float bump = 0.3f * (float(hash % 1001) / 500.0f - 1.0f);
+                const float d = float((std::min(x, z) + bump) * kPlaneVoxel); // free space at x > 0 and z > 0
+                if (std::abs(d) > 3.5f * kPlaneVoxel) continue;
+                sdf.setValue(openvdb::Coord(x, y, z), d);
+                weight.setValue(openvdb::Coord(x, y, z), 1.0f);
+            }
+    return scene;
+}
+
+/// Mean angle (radians) between the normals of neighbouring surface voxels of the floor
+/// (z = 0, x in [8, 32)), and the mean normal of the floor and of the wall (x = 0, z in [8, 32)).
+struct NormalSpread {
+    double neighbourAngle = 0;
+    openvdb::Vec3f floor{0.0f}, wall{0.0f};
+};
+
+NormalSpread normalSpread(const Scene& scene, int radius)
+{
+    internal::IndexTree index(scene.sdf->tree(), 0, openvdb::TopologyCopy());
+    const std::vector<internal::SurfaceVoxel> voxels = internal::numberSurfaceVoxels(scene, index, radius);
+    const auto normalAt = [&](int x, int y, int z) { return voxels[size_t(index.getValue(openvdb::Coord(x, y, z)))].normal; };
+    NormalSpread spread;
+    int steps = 0;
+    for (int i = 8; i < 32; ++i)
+        for (int y = 8; y < 22; ++y) {
+            spread.neighbourAngle += std::acos(std::clamp(normalAt(i, y, 0).dot(normalAt(i + 1, y, 0)), -1.0f, 1.0f));
+            ++steps;
+            spread.floor += normalAt(i, y, 0);
+            spread.wall += normalAt(0, y, i);
+        }
+    spread.neighbourAngle /= steps;
+    spread.floor.normalize();
+    spread.wall.normalize();
+    return spread;
+}
+
+TEST(GeodesicLabels, AveragedNormalsSmoothTheScanNoiseAndKeepTheCrease)
+{
+    const Scene scene = bumpyFloorAndWall();
+    const NormalSpread own = normalSpread(scene, 0), averaged = normalSpread(scene, GeodesicParams{}.normalRadius);
+    EXPECT_GT(own.neighbourAngle, 0.1);
+    EXPECT_LT(averaged.neighbourAngle, own.neighbourAngle / 4);
+    EXPECT_GT(averaged.floor.dot(openvdb::Vec3f(0, 0, 1)), 0.999f); // the floor faces up, the wall along +x
+    EXPECT_GT(averaged.wall.dot(openvdb::Vec3f(1, 0, 0)), 0.999f);
 }
 
 TEST(GeodesicLabels, LabelsMeetAtTheColourEdgeNotHalfWayBetweenTheStrokes)
@@ -86,7 +148,8 @@ TEST(GeodesicLabels, RefusesBadParameters)
     const Scene scene = twoColourPlane();
     for (const auto& set : std::vector<std::function<void(GeodesicParams&)>>{
              [](GeodesicParams& p) { p.lengthCost = 0.0; }, [](GeodesicParams& p) { p.tolerance = -1.0; },
-             [](GeodesicParams& p) { p.colourWeight = std::nan(""); }, [](GeodesicParams& p) { p.convexFactor = 1.5; }}) {
+             [](GeodesicParams& p) { p.colourWeight = std::nan(""); }, [](GeodesicParams& p) { p.convexFactor = 1.5; },
+             [](GeodesicParams& p) { p.normalRadius = -1; }, [](GeodesicParams& p) { p.normalRadius = 5; }}) {
         GeodesicParams params;
         set(params);
         EXPECT_THROW(geodesicLabels(scene, params), InputError);

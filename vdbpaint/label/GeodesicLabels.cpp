@@ -174,6 +174,8 @@ void checkGeodesicParams(const GeodesicParams& p)
         throw InputError(fmt::format("geodesic colour weight must be at least 0, got {}", p.colourWeight));
     if (!(p.convexFactor >= 0 && p.convexFactor <= 1))
         throw InputError(fmt::format("geodesic convex factor must be in [0, 1], got {}", p.convexFactor));
+    if (p.normalRadius < 0 || p.normalRadius > 4)
+        throw InputError(fmt::format("geodesic normal radius must be 0 to 4 voxels, got {}", p.normalRadius));
 }
 
 GeodesicPartition::GeodesicPartition(const Scene& scene, const GeodesicParams& params)
@@ -181,7 +183,7 @@ GeodesicPartition::GeodesicPartition(const Scene& scene, const GeodesicParams& p
     checkGeodesicParams(params);
     mIndex = scene.createLabelGrid("geodesic_label");
     mIndex->setTree(std::make_shared<internal::IndexTree>(scene.sdf->tree(), 0, openvdb::TopologyCopy()));
-    const std::vector<internal::SurfaceVoxel> voxels = internal::numberSurfaceVoxels(scene, mIndex->tree());
+    const std::vector<internal::SurfaceVoxel> voxels = internal::numberSurfaceVoxels(scene, mIndex->tree(), params.normalRadius);
     mVoxels = voxels.size();
     mGraph = std::make_unique<internal::SurfaceAdjacency>(internal::surfaceAdjacency(mIndex->tree(), voxels, params));
 }

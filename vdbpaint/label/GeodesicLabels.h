@@ -11,7 +11,8 @@
 /// The graph is the segmentation's (segment/internal/SurfaceGraph.h): surface voxels, |sdf| <= one
 /// voxel, and their 18 face and edge neighbours. A step from voxel i to its neighbour j costs
 ///   lengthCost |o| + max(0, c angle(n_i, n_j) + colourWeight |a_i - a_j| - tolerance),
-/// |o| the step in voxels, the angle between the unit normals in radians, c = convexFactor on
+/// |o| the step in voxels, the angle between the unit normals (each the mean of the surface
+/// voxels' normals within normalRadius voxels) in radians, c = convexFactor on
 /// convex creases and 1 on concave ones (Stein et al. 2014), a the RGB colour (0..1). The angle,
 /// unlike 1 - n_i . n_j, costs a crease the same however the scan rounds it; the tolerance keeps
 /// the scan's noise from adding up along a path, so that distance within an object costs little.
@@ -28,9 +29,10 @@ namespace vdbpaint {
 
 struct GeodesicParams {
     double lengthCost = 0.001;  ///< cost of a one-voxel step between identical voxels
-    double tolerance = 0.05;    ///< differences up to this cost nothing (noise); unitless, as the cost
+    double tolerance = 0.02;    ///< differences up to this cost nothing (noise); unitless, as the cost
     double colourWeight = 0.5;  ///< weight of the RGB difference (RGB units 0..1) against the angle (radians)
-    double convexFactor = 0.25; ///< scale of the angle on convex creases (1: no convexity cue)
+    double convexFactor = 0.5;  ///< scale of the angle on convex creases (1: no convexity cue)
+    int normalRadius = 2;       ///< voxels: normals are averaged over the surface voxels in this box radius (0: none), 0..4
 };
 
 struct GeodesicStats {

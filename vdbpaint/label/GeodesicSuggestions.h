@@ -34,11 +34,11 @@ struct Suggestion {
     openvdb::Vec3d position; ///< its centre, world metres
     double score = 0;        ///< its region's weight
     size_t voxels = 0;       ///< the region's surface voxels
-    std::string why;         ///< e.g. "1234 surface voxels at least 0.2 in path cost from every label (total 987.5), 6.2 voxels from their edge"
+    std::string why;         ///< e.g. "1234 surface voxels at least 0.7 in path cost from every label (total 987.5), 6.2 voxels from their edge"
 };
 
 struct GeodesicSuggestionParams {
-    double threshold = 0.2; ///< path cost (unitless, as GeodesicParams) from which surface counts as unknown, > 0
+    double threshold = 0.7; ///< path cost (unitless, as GeodesicParams) from which surface counts as unknown, > 0
     double cap = 1.0;       ///< most a voxel weighs, >= threshold
     double radius = 0.05;   ///< metres: cover() makes this ball around a spot known, > 0
     size_t minVoxels = 2000; ///< surface voxels: while no region is this large, the threshold halves (down to 1/16); 0: never

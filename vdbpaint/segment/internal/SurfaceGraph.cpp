@@ -23,7 +23,7 @@ std::vector<openvdb::Coord> surfaceNeighbourOffsets(bool forwardOnly)
     return offsets;
 }
 
-std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& index)
+std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& index, int normalRadius)
 {
     const float surface = static_cast<float>(scene.voxelSize());
     const openvdb::FloatTree& sdf = scene.sdf->tree();
@@ -53,7 +53,30 @@ std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& ind
             voxels[i].colour = colour ? colour->getValue(it.pos()) : openvdb::Vec3f(0.0f);
         }
     });
+    if (normalRadius > 0) smoothSurfaceNormals(index, voxels, normalRadius);
     return voxels;
+}
+
+void smoothSurfaceNormals(const IndexTree& index, std::vector<SurfaceVoxel>& voxels, int radius)
+{
+    std::vector<openvdb::Vec3f> smoothed(voxels.size());
+    openvdb::tree::LeafManager<const IndexTree> leaves(index);
+    leaves.foreach([&](const IndexLeaf& leaf, size_t) {
+        openvdb::tree::ValueAccessor<const IndexTree, false> acc(index);
+        for (auto it = leaf.cbeginValueOn(); it; ++it) {
+            const openvdb::Coord centre = it.getCoord();
+            openvdb::Vec3f sum(0.0f);
+            for (int dx = -radius; dx <= radius; ++dx)
+                for (int dy = -radius; dy <= radius; ++dy)
+                    for (int dz = -radius; dz <= radius; ++dz) {
+                        int32_t j;
+                        if (acc.probeValue(centre.offsetBy(dx, dy, dz), j)) sum += voxels[size_t(j)].normal;
+                    }
+            const float length = sum.length();
+            smoothed[size_t(*it)] = length > 0 ? sum / length : openvdb::Vec3f(0.0f);
+        }
+    });
+    for (size_t i = 0; i < voxels.size(); ++i) voxels[i].normal = smoothed[i];
 }
 
 } // namespace vdbpaint::internal

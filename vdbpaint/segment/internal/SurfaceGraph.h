@@ -42,7 +42,15 @@ std::vector<openvdb::Coord> surfaceNeighbourOffsets(bool forwardOnly);
 
 /// The surface voxels of @a scene, numbered in tree order: @a index (the sdf's topology) holds
 /// each one's number and is inactive elsewhere; the result holds their normals and colours.
-/// Numbers are contiguous within a leaf, in the order of the leaves.
-std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& index);
+/// Numbers are contiguous within a leaf, in the order of the leaves. With @a normalRadius > 0,
+/// each normal is smoothed as smoothSurfaceNormals does.
+std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& index, int normalRadius = 0);
+
+/// Replaces each voxel's normal by the normalised mean of the unit normals of the surface voxels
+/// in the (2 @a radius + 1)^3 box around it (@a index as numberSurfaceVoxels made it). A point
+/// scan's sdf gradient turns by 0.1-0.2 rad between neighbours on a flat wall; the mean keeps
+/// that noise from adding up along a path while a crease keeps its full angle, spread over a
+/// few steps.
+void smoothSurfaceNormals(const IndexTree& index, std::vector<SurfaceVoxel>& voxels, int radius);
 
 } // namespace vdbpaint::internal
