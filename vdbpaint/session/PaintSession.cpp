@@ -244,6 +244,7 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
     if (mTrainer || mMode == SessionMode::Train) pollTraining(report);
     if (mTrainer) pollPrediction(report);
     double stepMs = 0;
+    int emptySlabs = 0; // slabs in a row with no scheduled leaf: a whole cycle of them ends the tick
     while (true) {
         const auto s0 = std::chrono::steady_clock::now();
         MeanFieldStepStats s;
@@ -255,8 +256,10 @@ TickReport PaintSession::tick(double budgetMs, const std::optional<Eigen::Vector
         else if (mSlabs > 1) {
             s = mSolver->step(slab(mNextSlab));
             mNextSlab = (mNextSlab + 1) % mSlabs;
-            // An empty slab is no reason to stop: the next ones may hold scheduled leaves.
-            if (s.leavesVisited == 0 && mNextSlab != 0) continue;
+            // An empty slab is no reason to stop: the others may hold scheduled leaves. So a tick
+            // reports no steps only when nothing is scheduled anywhere, wherever it started.
+            emptySlabs = s.leavesVisited == 0 ? emptySlabs + 1 : 0;
+            if (s.leavesVisited == 0 && emptySlabs < mSlabs) continue;
         }
         else
             s = mSolver->step();
