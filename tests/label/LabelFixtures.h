@@ -1,9 +1,12 @@
 #pragma once
 // Hand-built scenes for the labelling tests: a plane z = 0 whose two halves (x < 0, x >= 0)
-// differ in colour, with an exact signed distance in the band.
+// differ in colour, with an exact signed distance in the band; a floor meeting a wall.
 #include "vdbpaint/label/StrokeFile.h"
 #include "vdbpaint/scene/Scene.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <sstream>
 
 namespace vdbpaint::test {
@@ -29,6 +32,29 @@ Scene colouredPlane(const ColorAt& colorAt)
             }
     std::istringstream classes("0 background\n1 red\n2 blue\n3 spare\n");
     scene.classes = ClassTable::parse(classes, "test classes");
+    return scene;
+}
+
+/// A floor (z = 0) and a wall (x = 0) meeting in a concave crease, both the same colour. With
+/// @a bumpVoxels > 0 every voxel's sdf moves by up to that many voxels (a fixed hash), so that
+/// neighbouring sdf gradients differ as on a point scan.
+inline Scene floorAndWall(float bumpVoxels = 0.0f)
+{
+    Scene scene(kPlaneVoxel, 4 * kPlaneVoxel);
+    auto sdf = scene.sdf->getAccessor();
+    auto weight = scene.weight->getAccessor();
+    auto color = scene.color->getAccessor();
+    for (int x = -3; x < 40; ++x)
+        for (int y = 0; y < 30; ++y)
+            for (int z = -3; z < 40; ++z) {
+                const uint32_t hash = (uint32_t(x) * 73856093u) ^ (uint32_t(y) * 19349663u) ^ (uint32_t(z) * 83492791u);
+                const float bump = bumpVoxels * (float(hash % 1001) / 500.0f - 1.0f);
+                const float d = float((std::min(x, z) + bump) * kPlaneVoxel); // free space at x > 0 and z > 0
+                if (std::abs(d) > 3.5f * kPlaneVoxel) continue;
+                sdf.setValue(openvdb::Coord(x, y, z), d);
+                weight.setValue(openvdb::Coord(x, y, z), 1.0f);
+                color.setValue(openvdb::Coord(x, y, z), openvdb::Vec3f(0.5f));
+            }
     return scene;
 }
 

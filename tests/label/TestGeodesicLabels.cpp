@@ -39,26 +39,6 @@ Scene planeWithTwoDabs()
     return scene;
 }
 
-/// A floor (z = 0) and a wall (x = 0) meeting in a concave crease, every voxel's sdf moved by up
-/// to 0.3 voxel (a fixed hash): neighbouring sdf gradients differ as on a point scan.
-Scene bumpyFloorAndWall()
-{
-    Scene scene(kPlaneVoxel, 4 * kPlaneVoxel);
-    auto sdf = scene.sdf->getAccessor();
-    auto weight = scene.weight->getAccessor();
-    for (int x = -3; x < 40; ++x)
-        for (int y = 0; y < 30; ++y)
-            for (int z = -3; z < 40; ++z) {
-                const uint32_t hash = (uint32_t(x) * 73856093u) ^ (uint32_t(y) * 19349663u) ^ (uint32_t(z) * 83492791u);
-                const float bump = 0.3f * (float(hash % 1001) / 500.0f - 1.0f);
-                const float d = float((std::min(x, z) + bump) * kPlaneVoxel); // free space at x > 0 and z > 0
-                if (std::abs(d) > 3.5f * kPlaneVoxel) continue;
-                sdf.setValue(openvdb::Coord(x, y, z), d);
-                weight.setValue(openvdb::Coord(x, y, z), 1.0f);
-            }
-    return scene;
-}
-
 /// Mean angle (radians) between the normals of neighbouring surface voxels of the floor
 /// (z = 0, x in [8, 32)), and the mean normal of the floor and of the wall (x = 0, z in [8, 32)).
 struct NormalSpread {
@@ -88,7 +68,7 @@ NormalSpread normalSpread(const Scene& scene, int radius)
 
 TEST(GeodesicLabels, AveragedNormalsSmoothTheScanNoiseAndKeepTheCrease)
 {
-    const Scene scene = bumpyFloorAndWall();
+    const Scene scene = floorAndWall(0.3f); // sdf moved by up to 0.3 voxel
     const NormalSpread own = normalSpread(scene, 0), averaged = normalSpread(scene, GeodesicParams{}.normalRadius);
     EXPECT_GT(own.neighbourAngle, 0.1);
     EXPECT_LT(averaged.neighbourAngle, own.neighbourAngle / 4);

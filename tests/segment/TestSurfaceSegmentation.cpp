@@ -44,25 +44,6 @@ TEST(SurfaceSegmentation, WithoutAColourWeightAUniformPlaneIsOneSegment)
     EXPECT_EQ(stats.segments, 1u);
 }
 
-/// A floor (z = 0) and a wall (x = 0) meeting in a concave crease, both the same colour.
-Scene floorAndWall()
-{
-    Scene scene(kPlaneVoxel, 4 * kPlaneVoxel);
-    auto sdf = scene.sdf->getAccessor();
-    auto weight = scene.weight->getAccessor();
-    auto color = scene.color->getAccessor();
-    for (int x = -3; x < 40; ++x)
-        for (int y = 0; y < 30; ++y)
-            for (int z = -3; z < 40; ++z) {
-                const float d = static_cast<float>(std::min(x, z) * kPlaneVoxel); // free space at x > 0 and z > 0
-                if (std::abs(d) > 3.5f * kPlaneVoxel) continue;
-                sdf.setValue(openvdb::Coord(x, y, z), d);
-                weight.setValue(openvdb::Coord(x, y, z), 1.0f);
-                color.setValue(openvdb::Coord(x, y, z), openvdb::Vec3f(0.5f));
-            }
-    return scene;
-}
-
 TEST(SurfaceSegmentation, SplitsAtAConcaveCrease)
 {
     const Scene scene = floorAndWall();

@@ -48,9 +48,8 @@ std::vector<SurfaceVoxel> numberSurfaceVoxels(const Scene& scene, IndexTree& ind
 
 /// Replaces each voxel's normal by the normalised mean of the unit normals of the surface voxels
 /// in the (2 @a radius + 1)^3 box around it (@a index as numberSurfaceVoxels made it). A point
-/// scan's sdf gradient turns by 0.1-0.2 rad between neighbours on a flat wall; the mean keeps
-/// that noise from adding up along a path while a crease keeps its full angle, spread over a
-/// few steps.
+/// scan's sdf gradient turns between neighbours even on a flat wall; the mean keeps that noise
+/// from adding up along a path, while a crease keeps its full angle, spread over a few steps.
 void smoothSurfaceNormals(const IndexTree& index, std::vector<SurfaceVoxel>& voxels, int radius);
 
 } // namespace vdbpaint::internal
