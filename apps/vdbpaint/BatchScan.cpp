@@ -4,8 +4,8 @@
 #include "Steps.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/eval/LabelEvaluation.h"
 #include "vdbpaint/scene/VolumeCheck.h"
 

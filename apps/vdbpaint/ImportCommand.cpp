@@ -3,8 +3,8 @@
 #include "../common/CliChecks.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/io/PlyFile.h"
 #include "vdbpaint/scene/LevelSetImport.h"
 #include "vdbpaint/scene/ScanImport.h"

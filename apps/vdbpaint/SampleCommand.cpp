@@ -5,8 +5,8 @@
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/sample/SyntheticScene.h"
 
 #include <fmt/format.h>

@@ -3,9 +3,9 @@
 #include "Progress.h"
 
 #include "vdbpaint/core/AtomicFile.h"
-#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/Error.h"
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/eval/SessionCurve.h"
 #include "vdbpaint/eval/SimulatedSession.h"
 #include "vdbpaint/scene/LabelSource.h"

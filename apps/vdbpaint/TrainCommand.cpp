@@ -3,8 +3,8 @@
 #include "Progress.h"
 
 #include "vdbpaint/core/Error.h"
-#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/OutputPath.h"
+#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/learn/ForestFile.h"
 #include "vdbpaint/learn/Training.h"
 

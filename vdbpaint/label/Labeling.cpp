@@ -1,7 +1,7 @@
 #include "vdbpaint/label/Labeling.h"
 
-#include "vdbpaint/label/Enclose.h"
 #include "vdbpaint/core/Stopwatch.h"
+#include "vdbpaint/label/Enclose.h"
 #include "vdbpaint/label/StrokePlayer.h"
 #include "vdbpaint/scene/ClassDistribution.h"
 

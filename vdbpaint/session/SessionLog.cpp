@@ -1,8 +1,8 @@
 #include "vdbpaint/session/SessionLog.h"
 
 #include "vdbpaint/core/AtomicFile.h"
-#include "vdbpaint/core/Stopwatch.h"
 #include "vdbpaint/core/Error.h"
+#include "vdbpaint/core/Stopwatch.h"
 
 #include <fmt/format.h>
 
