@@ -24,8 +24,8 @@
 /// Leaf distributions are not stored separately: they are a function of the reservoirs (class
 /// counts of T_n, m_n) and are recomputed on load, bit for bit the same, so a loaded forest
 /// predicts exactly like the saved one and, continued with the same batches, trains to the same
-/// result. The whole file is assembled (and, on load, read) in memory: size ~ the stored samples
-/// x (4 dimension + 1) bytes + 4 bytes per reservoir entry.
+/// result. Saving and loading stream the file in 1 MiB pieces, with no copy of it in memory (the
+/// file is the stored samples x (4 dimension + 1) bytes + 4 bytes per reservoir entry).
 
 #include "vdbpaint/learn/StreamingForest.h"
 

@@ -157,6 +157,9 @@ struct SampleBatch {
 
 namespace internal {
 
+struct ForestWriter; // ForestFile.cpp
+struct ForestReader; // ForestFile.cpp
+
 using Rng = std::mt19937_64;
 
 /// One step of Algorithm R on a reservoir of @a capacity entries holding @a size of them after
@@ -323,8 +326,8 @@ public:
     int leafOf(int tree, const float* x) const { return mTrees.at(size_t(tree)).leafOf(x); }
 
 private:
-    friend void saveForest(const StreamingForest&, const std::filesystem::path&);
-    friend StreamingForest loadForest(const std::filesystem::path&);
+    friend struct internal::ForestWriter;
+    friend struct internal::ForestReader;
 
     void setClassCount(int count);
     void updateTree(internal::Tree& tree, uint32_t first, size_t count) const;
