@@ -120,7 +120,7 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     const PredictionScores scores = predictCapture("scannet-scene0000", "scene0000_01.labels.ply", forest);
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", scores.forest.overallAccuracy,
                 scores.final.overallAccuracy, scores.forest.classAverageAccuracy, scores.final.classAverageAccuracy);
-    // Measured 0.627 (forest) and 0.706 (after mean-field) with train's 64 splits an epoch
+    // Measured 0.631 (forest) and 0.703 (after mean-field) with train's 128 splits an epoch
     // (0.587 and 0.649 with the paper's 4), docs/learning.md. Deterministic for the seed and
     // thread count.
     EXPECT_GE(scores.forest.overallAccuracy, 0.60);

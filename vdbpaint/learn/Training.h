@@ -14,7 +14,7 @@
 /// batch; the next epoch's batch is drawn on a second thread meanwhile (an interactive caller
 /// that must keep predicting uses BackgroundTrainer instead). Each update splits at most
 /// ForestParams::maxSplitsPerUpdate leaves per tree, so the number of epochs bounds the size of
-/// the trees: batchForestParams() splits 64 per epoch where a live session splits the paper's 4
+/// the trees: batchForestParams() splits 128 per epoch where a live session splits the paper's 4
 /// per update over thousands of updates.
 
 #include "vdbpaint/learn/SceneFrame.h"
@@ -34,14 +34,14 @@ enum class TrainingSource {
     Confident  ///< the strokes and the propagated voxels whose Q gives their label >= minConfidence
 };
 
-/// The forest a batch of epochs grows: 64 leaves split per tree per epoch, 256
+/// The forest a batch of epochs grows: 128 leaves split per tree per epoch, 256
 /// samples per leaf. 100 epochs of the paper's 4 splits leave trees of about 800 nodes, too small
 /// for a room of 23 classes (docs/learning.md); the smaller reservoir bounds the memory of the
-/// bigger trees (`train` on a ScanNet room under 4 GB).
+/// bigger trees (`train` on a ScanNet room about 2 GB).
 inline ForestParams batchForestParams()
 {
     ForestParams p;
-    p.maxSplitsPerUpdate = 64;
+    p.maxSplitsPerUpdate = 128;
     p.reservoirSize = 256;
     return p;
 }
