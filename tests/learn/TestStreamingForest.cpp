@@ -511,6 +511,24 @@ TEST(ForestFile, RoundTripPredictsIdenticallyAndTrainsOnIdentically)
     EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path), fs::directory_iterator()), 1);
 }
 
+TEST(ForestFile, AFileOfSeveralMebibytesRoundTripsByteForByte)
+{
+    // Rows of 2 KB and over a thousand of them: the streamed writer and reader (1 MiB pieces) cut
+    // rows, and the reader reads the labels ahead of the features.
+    TempDir tmp;
+    const FeatureSchema wide{512, 500};
+    Gaussians g(wide.dimension, 3, 1.f, 15);
+    StreamingForest forest(wide, smallParams());
+    for (int u = 0; u < 4; ++u) forest.update(g.iid(3, 250));
+    saveForest(forest, tmp.path / "a.vdbpf");
+    ASSERT_GT(fs::file_size(tmp.path / "a.vdbpf"), size_t(2) << 20);
+    const StreamingForest loaded = loadForest(tmp.path / "a.vdbpf");
+    const SampleBatch test = g.iid(3, 100);
+    EXPECT_EQ(predictAll(loaded, test), predictAll(forest, test));
+    saveForest(loaded, tmp.path / "b.vdbpf");
+    EXPECT_TRUE(readAll(tmp.path / "a.vdbpf") == readAll(tmp.path / "b.vdbpf"));
+}
+
 TEST(ForestFile, TheClassTableRoundTripsAndVersion3FilesLoadWithoutOne)
 {
     TempDir tmp;
