@@ -152,6 +152,25 @@ TEST(SurfacePoints, TheSameListWhateverTheThreadCount)
     }
 }
 
+TEST(SurfacePoints, WithoutColourTheSamePointsComeBlack)
+{
+    const Scene scene = fusedSphere();
+    ASSERT_TRUE(scene.color);
+    VisibleSurface coloured, plain(kSurfaceBandVoxels, false);
+    const std::vector<SurfacePoint>& one = coloured.extract(scene, testCamera(), kFront, {0.2, 4.0});
+    const std::vector<SurfacePoint>& two = plain.extract(scene, testCamera(), kFront, {0.2, 4.0});
+    ASSERT_FALSE(one.empty());
+    ASSERT_EQ(one.size(), two.size());
+    const std::array<uint8_t, 3> black{};
+    EXPECT_TRUE(std::any_of(one.begin(), one.end(), [&](const SurfacePoint& p) { return p.colour != black; }));
+    for (size_t i = 0; i < one.size(); ++i) {
+        ASSERT_EQ(one[i].voxel, two[i].voxel) << i;
+        ASSERT_EQ(one[i].position, two[i].position) << i;
+        ASSERT_EQ(one[i].normal, two[i].normal) << i;
+        ASSERT_EQ(two[i].colour, black) << i;
+    }
+}
+
 TEST(SurfacePoints, NoneBehindTheCameraBeyondTheRangeOrFromBehindTheSurface)
 {
     const Scene scene = fusedSphere();

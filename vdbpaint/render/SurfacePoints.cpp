@@ -270,7 +270,7 @@ const std::vector<SurfacePoint>& VisibleSurface::collect(const Scene& scene, con
         [&](const tbb::blocked_range<size_t>& r) {
             const openvdb::FloatGrid::ConstAccessor sdf = scene.sdf->getConstAccessor();
             std::optional<openvdb::Vec3fGrid::ConstAccessor> colour;
-            if (scene.color) colour.emplace(scene.color->getConstAccessor());
+            if (scene.color && mWithColour) colour.emplace(scene.color->getConstAccessor());
             for (size_t c = r.begin(); c < r.end(); ++c) {
                 const size_t end = std::min(leaves.leafCount(), (c + 1) * internal::kLeavesPerChunk);
                 for (size_t i = c * internal::kLeavesPerChunk; i < end; ++i) {

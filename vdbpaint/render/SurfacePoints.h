@@ -53,7 +53,13 @@ struct DepthRange {
 
 class VisibleSurface {
 public:
-    explicit VisibleSurface(double bandVoxels = kSurfaceBandVoxels) : mBandVoxels(bandVoxels) {}
+    /// @a withColour false leaves SurfacePoint::colour black, without reading the colour grid
+    /// (a tracker without a photometric term: the colour loads were the extraction's largest
+    /// cache misses).
+    explicit VisibleSurface(double bandVoxels = kSurfaceBandVoxels, bool withColour = true)
+        : mBandVoxels(bandVoxels), mWithColour(withColour)
+    {
+    }
 
     /// The front-facing surface points of @a scene that may project into @a camera's image at
     /// @a cameraToWorld, within @a range; valid until the next call. Points are not tested for
@@ -75,6 +81,7 @@ private:
     const std::vector<SurfacePoint>& collect(const Scene& scene, const internal::ViewFrustum* view);
 
     double mBandVoxels;
+    bool mWithColour;
     std::vector<std::vector<SurfacePoint>> mChunks; ///< one list per fixed chunk of leaves
     std::vector<SurfacePoint> mPoints;              ///< the chunks' lists joined in order
 };

@@ -68,6 +68,8 @@ FrameTracker::FrameTracker(const Scene& scene, const TrackingParams& params)
     : mScene(scene), mParams(params), mSplatter(std::make_unique<internal::ModelSplatter>())
 {
     checkParams(mParams);
+    // The points' colours only feed the photometric term against the model.
+    mSurface = VisibleSurface(kSurfaceBandVoxels, readsModelColour());
 }
 
 FrameTracker::~FrameTracker() = default;
