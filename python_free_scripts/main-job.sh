@@ -55,7 +55,7 @@ step label "propagate the dabs (mean-field)" \
 step eval-label "score the propagation against the ground truth" \
   "$VDBPAINT" eval "$OUT/room-labelled.vdb"
 step train "train the forest on the labelled room" \
-  "$VDBPAINT" train "$OUT/room-labelled.vdb" --seed 1 --per-class 100 -o "$OUT/room.forest"
+  "$VDBPAINT" train "$OUT/room-labelled.vdb" --seed 1 --per-class 100 --context-blocks 1 -o "$OUT/room.forest"
 step sample2 "render the room again from a lower, nearer orbit" \
   "$VDBPAINT" sample -o "$OUT/room2-seq" --seed 2 --orbit-radius-scale 0.7 --orbit-height-offset -0.4 --orbit-phase 45
 step fuse2 "fuse the second rendering, with its ground truth" \

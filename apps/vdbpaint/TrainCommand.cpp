@@ -72,8 +72,8 @@ void addTrainCommand(CLI::App& app)
         ->check(between(0.0, 1.0))
         ->capture_default_str();
     cmd->add_option("--context-blocks", args->params.features.contextBlocks,
-                    "Geometric context: sizes of the shape blocks around a voxel, in 8^3-voxel leaves, odd, comma-separated (1,3,5 "
-                    "also looks 48 and 80 cm around: better on ScanNet rooms, worse on the synthetic room; docs/learning.md)")
+                    "Geometric context: sizes of the shape blocks around a voxel, in 8^3-voxel leaves, odd, comma-separated (1,3,5: "
+                    "16, 48 and 80 cm around, better on ScanNet rooms; 1: 16 cm only, better on the synthetic room; docs/learning.md)")
         ->delimiter(',')
         ->capture_default_str();
     cmd->callback([args] {

@@ -120,9 +120,9 @@ TEST(ScanNetForest, ForestTrainedOnOneCaptureLabelsTheOther)
     const PredictionScores scores = predictCapture("scannet-scene0000", "scene0000_01.labels.ply", forest);
     std::printf("scene0000_01: forest %.3f, after mean-field %.3f (class-average %.3f -> %.3f)\n", scores.forest.overallAccuracy,
                 scores.final.overallAccuracy, scores.forest.classAverageAccuracy, scores.final.classAverageAccuracy);
-    // Measured 0.631 (forest) and 0.703 (after mean-field) with train's 128 splits an epoch
-    // (0.587 and 0.649 with the paper's 4), docs/learning.md. Deterministic for the seed and
-    // thread count.
+    // Measured 0.651 (forest) and 0.707 (after mean-field) with train's 128 splits an epoch and
+    // context blocks of 16, 48 and 80 cm (0.587 and 0.649 with the paper's 4 splits),
+    // docs/learning.md. Deterministic for the seed and thread count.
     EXPECT_GE(scores.forest.overallAccuracy, 0.60);
     EXPECT_GE(scores.final.overallAccuracy, 0.68);
     EXPECT_GT(scores.final.overallAccuracy, scores.forest.overallAccuracy);

@@ -26,6 +26,7 @@ Scene labelledPlane()
 StreamingForest planeForest(const Scene& scene, TrainingReport* report = nullptr)
 {
     TrainingParams params;
+    params.features = VopParams{}; // the features these tests predict with
     params.forest.trees = 4;
     params.perClass = 300;
     params.epochs = 10;

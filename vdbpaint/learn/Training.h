@@ -46,9 +46,20 @@ inline ForestParams batchForestParams()
     return p;
 }
 
+/// The features `train` computes: VopParams' with the shape blocks at 16, 48 and 80 cm (1, 3
+/// and 5 leaves). On the ScanNet rooms they beat the 16 cm blocks alone on the painted room, its
+/// rescan and new rooms; on the synthetic room of the main job, whose second rendering sees it
+/// from nearer, they are worse, so main-job.sh asks for 1 (docs/learning.md).
+inline VopParams batchVopParams()
+{
+    VopParams p;
+    p.contextBlocks = {1, 3, 5};
+    return p;
+}
+
 struct TrainingParams {
     ForestParams forest = batchForestParams();
-    VopParams features;
+    VopParams features = batchVopParams();
     TrainingSource source = TrainingSource::Labels;
     float minConfidence = 0.9f; ///< for TrainingSource::Confident, 0..1
     int perClass = 1000; ///< voxels per class per scene per epoch (the paper: 1000)
