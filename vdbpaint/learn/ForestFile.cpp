@@ -257,19 +257,11 @@ size_t openChecked(const std::filesystem::path& file, std::ifstream& in, uint32_
                                      kOldestVersion, kVersion));
     }
     const size_t end = size - 8;
-    std::vector<char> chunk(size_t(1) << 20);
-    uint64_t hash = kFnv1aBasis;
-    in.seekg(0);
-    for (size_t done = 0; done < end;) {
-        const size_t n = std::min(chunk.size(), end - done);
-        in.read(chunk.data(), std::streamsize(n));
-        if (size_t(in.gcount()) != n) throw InputError(fmt::format("{}: read error", file.string()));
-        hash = fnv1a64(chunk.data(), n, hash);
-        done += n;
-    }
     uint64_t stored = 0;
+    in.seekg(std::streamoff(end));
     in.read(reinterpret_cast<char*>(&stored), sizeof(stored));
-    if (!in || stored != hash) throw InputError(fmt::format("{}: forest file checksum mismatch (damaged or truncated)", file.string()));
+    if (!in || stored != fileChecksum(file, end))
+        throw InputError(fmt::format("{}: forest file checksum mismatch (damaged or truncated)", file.string()));
     in.seekg(12);
     return end;
 }

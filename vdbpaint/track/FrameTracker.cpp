@@ -65,11 +65,11 @@ internal::OpenCvIcpSettings openCvSettings(const TrackingParams& p)
 } // namespace
 
 FrameTracker::FrameTracker(const Scene& scene, const TrackingParams& params)
-    : mScene(scene), mParams(params), mSplatter(std::make_unique<internal::ModelSplatter>())
+    : mScene(scene), mParams(params),
+      // The points' colours only feed the photometric term against the model.
+      mSurface(kSurfaceBandVoxels, readsModelColour()), mSplatter(std::make_unique<internal::ModelSplatter>())
 {
     checkParams(mParams);
-    // The points' colours only feed the photometric term against the model.
-    mSurface = VisibleSurface(kSurfaceBandVoxels, readsModelColour());
 }
 
 FrameTracker::~FrameTracker() = default;
